@@ -1,0 +1,5 @@
+import sys
+
+from stewart_apc.cli import main
+
+sys.exit(main())

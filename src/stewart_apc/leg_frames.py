@@ -1,0 +1,36 @@
+"""Universal-joint frames of the legs: the convention shared by the URDF, the MJCF and
+every dynamics model that resolves a leg's own rotation.
+
+Leg i's base (universal) joint frame ``U_i`` sits at ``A_i`` with its z axis along the
+home leg axis ``s_i0`` and its x axis the world axis least aligned with ``s_i0``, made
+orthogonal. The first revolute turns about ``U_i``'s x axis (fixed in the base), the second
+about the y axis of the first body, so the cylinder's rotation is
+``U_i Rx(theta_1) Ry(theta_2)`` and the leg axis is its z column.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def universal_joint_frames(home_units: np.ndarray) -> np.ndarray:
+    """``(n, 3, 3)`` rotations ``U_i`` (columns: x, y, z axes in O) from home units ``(n, 3)``."""
+    z = np.asarray(home_units, dtype=float)
+    z = z / np.linalg.norm(z, axis=-1, keepdims=True)
+    ref = np.eye(3)[np.argmin(np.abs(z), axis=-1)]
+    x = ref - np.einsum("ki,ki->k", ref, z)[:, None] * z
+    x /= np.linalg.norm(x, axis=-1, keepdims=True)
+    y = np.cross(z, x)
+    return np.stack([x, y, z], axis=-1)
+
+
+def universal_joint_angles(frames: np.ndarray, units: np.ndarray) -> np.ndarray:
+    """``(..., n, 2)`` angles ``(theta_1, theta_2)`` that point leg axes along ``units``.
+
+    With ``u = U_i^T s_i = Rx(theta_1) Ry(theta_2) e_z
+    = (sin theta_2, -sin theta_1 cos theta_2, cos theta_1 cos theta_2)``.
+    """
+    u = np.einsum("kji,...kj->...ki", frames, units)
+    theta_2 = np.arcsin(np.clip(u[..., 0], -1.0, 1.0))
+    theta_1 = np.arctan2(-u[..., 1], u[..., 2])
+    return np.stack([theta_1, theta_2], axis=-1)

@@ -1,0 +1,80 @@
+"""Poses at the edges (mm, degrees) and inside (m, rad, rotation matrices).
+
+Edge convention (DESIGN.md): ``x y z`` in mm, ``rx ry rz`` in degrees,
+``R = Rz(rz) @ Ry(ry) @ Rx(rx)``. Every function is vectorised over a leading axis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MM = 1e-3
+DEG = np.pi / 180.0
+
+
+def rotation_matrix(angles: np.ndarray) -> np.ndarray:
+    """``Rz(rz) Ry(ry) Rx(rx)`` for angles ``(..., 3)`` in rad; returns ``(..., 3, 3)``."""
+    angles = np.asarray(angles, dtype=float)
+    cx, cy, cz = np.cos(angles[..., 0]), np.cos(angles[..., 1]), np.cos(angles[..., 2])
+    sx, sy, sz = np.sin(angles[..., 0]), np.sin(angles[..., 1]), np.sin(angles[..., 2])
+    R = np.empty((*angles.shape[:-1], 3, 3))
+    R[..., 0, 0] = cz * cy
+    R[..., 0, 1] = cz * sy * sx - sz * cx
+    R[..., 0, 2] = cz * sy * cx + sz * sx
+    R[..., 1, 0] = sz * cy
+    R[..., 1, 1] = sz * sy * sx + cz * cx
+    R[..., 1, 2] = sz * sy * cx - cz * sx
+    R[..., 2, 0] = -sy
+    R[..., 2, 1] = cy * sx
+    R[..., 2, 2] = cy * cx
+    return R
+
+
+def rotation_angles(R: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`rotation_matrix` (``|ry| < 90 deg``); returns ``(..., 3)`` in rad."""
+    R = np.asarray(R, dtype=float)
+    rx = np.arctan2(R[..., 2, 1], R[..., 2, 2])
+    ry = np.arcsin(np.clip(-R[..., 2, 0], -1.0, 1.0))
+    rz = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+    return np.stack([rx, ry, rz], axis=-1)
+
+
+def pose_from_edge(pose_mm_deg: np.ndarray) -> np.ndarray:
+    """``(..., 6)`` pose in mm/deg to SI ``(..., 6)`` pose in m/rad."""
+    p = np.asarray(pose_mm_deg, dtype=float)
+    return np.concatenate([p[..., :3] * MM, p[..., 3:] * DEG], axis=-1)
+
+
+def pose_to_edge(pose: np.ndarray) -> np.ndarray:
+    """SI ``(..., 6)`` pose to mm/deg."""
+    p = np.asarray(pose, dtype=float)
+    return np.concatenate([p[..., :3] / MM, p[..., 3:] / DEG], axis=-1)
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrix ``[v]x`` for ``(..., 3)``; returns ``(..., 3, 3)``."""
+    v = np.asarray(v, dtype=float)
+    S = np.zeros((*v.shape[:-1], 3, 3))
+    S[..., 0, 1], S[..., 0, 2] = -v[..., 2], v[..., 1]
+    S[..., 1, 0], S[..., 1, 2] = v[..., 2], -v[..., 0]
+    S[..., 2, 0], S[..., 2, 1] = -v[..., 1], v[..., 0]
+    return S
+
+
+def euler_rates_to_omega(angles: np.ndarray, rates: np.ndarray) -> np.ndarray:
+    """Angular velocity in O of ``R = Rz Ry Rx`` from the angle rates, ``(..., 3)``."""
+    angles = np.asarray(angles, dtype=float)
+    rates = np.asarray(rates, dtype=float)
+    return np.einsum("...ij,...j->...i", euler_rate_matrix(angles), rates)
+
+
+def euler_rate_matrix(angles: np.ndarray) -> np.ndarray:
+    """``E`` with ``omega = E(angles) @ angle_rates`` for ``R = Rz Ry Rx``."""
+    angles = np.asarray(angles, dtype=float)
+    ry, rz = angles[..., 1], angles[..., 2]
+    cy, sy, cz, sz = np.cos(ry), np.sin(ry), np.cos(rz), np.sin(rz)
+    E = np.zeros((*angles.shape[:-1], 3, 3))
+    E[..., 0, 0], E[..., 1, 0], E[..., 2, 0] = cz * cy, sz * cy, -sy
+    E[..., 0, 1], E[..., 1, 1] = -sz, cz
+    E[..., 2, 2] = 1.0
+    return E

@@ -24,7 +24,7 @@ class AffineForces:
         f_r = np.asarray(preload, dtype=float)
         if f_r.ndim == 1:
             f_r = np.broadcast_to(f_r, (len(self.a), f_r.shape[0]))
-        return self.a + np.einsum("nij,nj->ni", self.B, f_r)
+        return self.a + (self.B @ f_r[..., None])[..., 0]
 
     def __getitem__(self, index: int) -> AffineForces:
         """One sample of a batch, still batched (N = 1)."""
@@ -32,3 +32,22 @@ class AffineForces:
 
     def __len__(self) -> int:
         return len(self.a)
+
+
+def affine_from_platform_wrench(
+    jacobian: np.ndarray, wrench: np.ndarray, piston_axial: np.ndarray | None = None
+) -> AffineForces:
+    r"""Split the platform's force balance into ``a + B f_r`` (Eqs. 12, 13, 15).
+
+    ``jacobian`` (N, 6+m, 6) has rows ``[s_i, R b_i \times s_i]``; ``wrench`` (N, 6) is what the
+    legs' axial forces must supply about o in O, :math:`J^T f_s = W`. With the piston terms
+    ``p_i`` of Eq. 13 (N, 6+m), actuator forces are :math:`f_u = f_s + p`, so
+
+    .. math::  f_{u,1..6} = J_6^{-T} (W + J_r^T p_r) + p_6 - J_6^{-T} J_r^T f_r .
+    """
+    J6T = np.swapaxes(jacobian[:, :6, :], 1, 2)
+    JrT = np.swapaxes(jacobian[:, 6:, :], 1, 2)
+    rhs = wrench if piston_axial is None else wrench + (JrT @ piston_axial[:, 6:, None])[..., 0]
+    sol = np.linalg.solve(J6T, np.concatenate([rhs[..., None], -JrT], axis=-1))
+    a = sol[..., 0] if piston_axial is None else sol[..., 0] + piston_axial[:, :6]
+    return AffineForces(a=a, B=sol[..., 1:])

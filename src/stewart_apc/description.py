@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -100,12 +101,12 @@ class Platform:
     def n_redundant(self) -> int:
         return len(self.redundant_base_joints)
 
-    @property
+    @cached_property
     def all_base_joints(self) -> np.ndarray:
         """``(6 + m, 3)``: legs 1-6 then the redundant legs."""
         return np.vstack([self.base_joints, self.redundant_base_joints])
 
-    @property
+    @cached_property
     def all_platform_joints(self) -> np.ndarray:
         return np.vstack([self.platform_joints, self.redundant_platform_joints])
 
@@ -293,26 +294,30 @@ def _limits(r: _Reader) -> ActuatorLimits:
     p = r.prefix
     if lim.threshold + lim.margin >= lim.max_force - lim.margin:
         raise InputError(
-            f"{p}threshold_N", lim.threshold,
+            f"{p}threshold_N",
+            lim.threshold,
             f"the safe zone [threshold + margin, max_force - margin] is empty "
             f"(max_force_N = {lim.max_force}, margin_N = {lim.margin})",
         )
     if lim.redundant_min >= lim.redundant_max:
         raise InputError(
-            f"{p}redundant_min_N", lim.redundant_min,
+            f"{p}redundant_min_N",
+            lim.redundant_min,
             f"must be below redundant_max_N = {lim.redundant_max}",
         )
     if not lim.redundant_min <= abs(lim.initial) <= lim.redundant_max:
         raise InputError(
-            f"{p}initial_N", lim.initial,
+            f"{p}initial_N",
+            lim.initial,
             f"|initial_N| must lie in [redundant_min_N, redundant_max_N] = "
             f"[{lim.redundant_min}, {lim.redundant_max}]",
         )
     if (lim.redundant_sign == "compression" and lim.initial < 0) or (
         lim.redundant_sign == "tension" and lim.initial > 0
     ):
-        raise InputError(f"{p}initial_N", lim.initial, f"contradicts redundant_sign = "
-                         f"{lim.redundant_sign!r}")
+        raise InputError(
+            f"{p}initial_N", lim.initial, f"contradicts redundant_sign = {lim.redundant_sign!r}"
+        )
     return lim
 
 
@@ -322,8 +327,9 @@ def _check_joints(name: str, points: np.ndarray) -> None:
     i, j = np.unravel_index(np.argmin(d), d.shape)
     if d[i, j] < 1e-6:
         raise InputError(
-            f"{name}[{i}]", (points[i] / MM).tolist(), f"coincides with joint {j} (legs are "
-            "numbered from 0, redundant legs after the six)"
+            f"{name}[{i}]",
+            (points[i] / MM).tolist(),
+            f"coincides with joint {j} (legs are numbered from 0, redundant legs after the six)",
         )
 
 
@@ -401,12 +407,15 @@ class _Reader:
             arr = np.array(value, dtype=float)
         except (TypeError, ValueError):
             raise InputError(self.prefix + key, value, "must be an array of numbers") from None
-        want = tuple(arr.shape[i] if n == -1 else n for i, n in enumerate(shape)) if (
-            arr.ndim == len(shape)
-        ) else shape
+        want = (
+            tuple(arr.shape[i] if n == -1 else n for i, n in enumerate(shape))
+            if (arr.ndim == len(shape))
+            else shape
+        )
         if arr.shape != want:
             raise InputError(
-                self.prefix + key, value,
+                self.prefix + key,
+                value,
                 f"wrong shape {arr.shape}, expected {_shape_text(shape)}",
             )
         if not np.all(np.isfinite(arr)):

@@ -14,7 +14,7 @@ import numpy as np
 
 from stewart_apc.description import Platform
 from stewart_apc.errors import ConvergenceError, InputError, WorkspaceError
-from stewart_apc.pose import euler_rate_matrix, rotation_matrix, skew
+from stewart_apc.pose import cross, dot, euler_rate_matrix, rotation_matrix, skew
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class LegGeometry:
     @property
     def jacobian(self) -> np.ndarray:
         """``(N, n, 6)``: row i is ``[s_i, R b_i x s_i]``, so ``l_dot = J [v; omega]``."""
-        return np.concatenate([self.units, np.cross(self.Rb, self.units)], axis=-1)
+        return np.concatenate([self.units, cross(self.Rb, self.units)], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,7 @@ class LegMotion:
         """Eq. 8: ``a_g = d (alpha_i x s_i + omega_i x (omega_i x s_i))`` for a point a
         fixed distance ``d`` along the leg from ``A_i``."""
         w = self.omega
-        return distance * (np.cross(self.alpha, units) + np.cross(w, np.cross(w, units)))
+        return distance * (cross(self.alpha, units) + cross(w, cross(w, units)))
 
 
 def as_batch(x: np.ndarray, width: int, name: str) -> np.ndarray:
@@ -74,7 +74,7 @@ def leg_geometry(platform: Platform, pose: np.ndarray) -> LegGeometry:
     """Eq. 4, ``l_i s_i = t + R b_i - A_i``, for poses ``(N, 6)`` or ``(6,)``."""
     pose = as_batch(pose, 6, "pose")
     R = rotation_matrix(pose[:, 3:])
-    Rb = np.einsum("nij,kj->nki", R, platform.all_platform_joints)
+    Rb = platform.all_platform_joints @ np.swapaxes(R, 1, 2)
     vec = pose[:, None, :3] + Rb - platform.all_base_joints[None]
     lengths = np.linalg.norm(vec, axis=-1)
     return LegGeometry(R=R, Rb=Rb, lengths=lengths, units=vec / lengths[..., None])
@@ -88,14 +88,12 @@ def leg_motion(geometry: LegGeometry, twist: np.ndarray, accel: np.ndarray) -> L
     s, Rb, l = geometry.units, geometry.Rb, geometry.lengths[..., None]
     v, w = twist[:, None, :3], twist[:, None, 3:]
     a, al = accel[:, None, :3], accel[:, None, 3:]
-    vB = v + np.cross(w, Rb)
-    aB = a + np.cross(al, Rb) + np.cross(w, np.cross(w, Rb))
-    rates = np.einsum("nki,nki->nk", s, vB)
-    omega = np.cross(s, vB) / l
-    alpha = (np.cross(s, aB) - 2.0 * rates[..., None] * omega) / l
-    acc = np.einsum("nki,nki->nk", s, aB) + geometry.lengths * np.einsum(
-        "nki,nki->nk", omega, omega
-    )
+    vB = v + cross(w, Rb)
+    aB = a + cross(al, Rb) + cross(w, cross(w, Rb))
+    rates = dot(s, vB)
+    omega = cross(s, vB) / l
+    alpha = (cross(s, aB) - 2.0 * rates[..., None] * omega) / l
+    acc = dot(s, aB) + geometry.lengths * dot(omega, omega)
     return LegMotion(rates=rates, omega=omega, alpha=alpha, accelerations=acc, joint_accel=aB)
 
 
@@ -108,6 +106,12 @@ def platform_wrench_map(geometry: LegGeometry, point: np.ndarray) -> np.ndarray:
     X[:, 3:, 3:] = np.eye(3)
     X[:, 3:, :3] = skew(r)
     return X
+
+
+def wrench_at_origin(geometry: LegGeometry, point: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    """Wrenches ``(N, 6)`` at ``point`` (in o) moved to the origin of o, in O."""
+    r = geometry.R @ np.asarray(point, dtype=float)
+    return np.concatenate([wrench[:, :3], wrench[:, 3:] + cross(r, wrench[:, :3])], axis=-1)
 
 
 def workspace_violations(platform: Platform, geometry: LegGeometry) -> list[list[str]]:
@@ -178,9 +182,15 @@ def forward_kinematics(
         pose -= np.linalg.solve(J, residual[..., None])[..., 0]
         if not np.all(np.isfinite(pose)):
             break
-    bad = int(np.argmax(np.any(~np.isfinite(pose), axis=1) | np.any(
-        np.abs(leg_geometry(platform, np.nan_to_num(pose)).lengths[:, :6] - target) >= tol, axis=1
-    )))
+    bad = int(
+        np.argmax(
+            np.any(~np.isfinite(pose), axis=1)
+            | np.any(
+                np.abs(leg_geometry(platform, np.nan_to_num(pose)).lengths[:, :6] - target) >= tol,
+                axis=1,
+            )
+        )
+    )
     raise ConvergenceError(
         f"forward kinematics did not converge in {max_iter} iterations for lengths "
         f"{(target[bad] * 1e3).round(3).tolist()} mm"

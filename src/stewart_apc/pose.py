@@ -6,6 +6,8 @@ Edge convention (DESIGN.md): ``x y z`` in mm, ``rx ry rz`` in degrees,
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 MM = 1e-3
@@ -15,6 +17,9 @@ DEG = np.pi / 180.0
 def rotation_matrix(angles: np.ndarray) -> np.ndarray:
     """``Rz(rz) Ry(ry) Rx(rx)`` for angles ``(..., 3)`` in rad; returns ``(..., 3, 3)``."""
     angles = np.asarray(angles, dtype=float)
+    if angles.size == 3:
+        # One pose per control tick: scalar trigonometry beats a dozen tiny array ops.
+        return _rotation_one(*angles.ravel().tolist()).reshape(*angles.shape[:-1], 3, 3)
     cx, cy, cz = np.cos(angles[..., 0]), np.cos(angles[..., 1]), np.cos(angles[..., 2])
     sx, sy, sz = np.sin(angles[..., 0]), np.sin(angles[..., 1]), np.sin(angles[..., 2])
     R = np.empty((*angles.shape[:-1], 3, 3))
@@ -28,6 +33,32 @@ def rotation_matrix(angles: np.ndarray) -> np.ndarray:
     R[..., 2, 1] = cy * sx
     R[..., 2, 2] = cy * cx
     return R
+
+
+def _rotation_one(rx: float, ry: float, rz: float) -> np.ndarray:
+    cx, cy, cz = math.cos(rx), math.cos(ry), math.cos(rz)
+    sx, sy, sz = math.sin(rx), math.sin(ry), math.sin(rz)
+    return np.array(
+        [
+            [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+            [-sy, cy * sx, cy * cx],
+        ]
+    )
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis; several times faster than ``np.cross`` on small arrays."""
+    return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
+
+
+_NEXT = [1, 2, 0]
+_PREV = [2, 0, 1]
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a . b`` over the last axis."""
+    return (a * b).sum(axis=-1)
 
 
 def rotation_angles(R: np.ndarray) -> np.ndarray:

@@ -1,0 +1,121 @@
+"""``stewart-apc efficiency``: preload ratios along one axis (Fig. 9) or Table 3."""
+
+from __future__ import annotations
+
+import argparse
+
+from rich.console import Console
+from rich.table import Table
+
+from stewart_apc.cli import example_epilog
+from stewart_apc.cli.common import add_platform_argument, platform_from_args, print_json
+from stewart_apc.efficiency import AXES, full_range_sweep, sweep
+from stewart_apc.errors import InputError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "efficiency",
+        help="preload distribution efficiency along an axis (Fig. 9, Table 3)",
+        description="Preload ratios f_i / f_7 of legs 1-6 under a unit compressive redundant "
+        "preload while the platform moves along one axis (translations in mm, rotations in "
+        "degrees about the platform's virtual centre of rotation). A pose is usable when all "
+        "six ratios share one sign and none is below 0.05 in magnitude.",
+        epilog=example_epilog(
+            "stewart-apc efficiency --platform paper-upper --axis tx --from -150 --to 150 "
+            "--step 25 --json",
+            "stewart-apc efficiency --platform paper-inner --table",
+            "stewart-apc efficiency --axis rx --from -20 --to 20 --step 1 --plot fig9-rx.png",
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_platform_argument(p)
+    p.add_argument("--axis", choices=AXES, default="tx", help="axis to move along (default tx)")
+    p.add_argument("--from", dest="start", type=float, help="first value (mm or deg)")
+    p.add_argument("--to", dest="stop", type=float, help="last value (mm or deg)")
+    p.add_argument("--step", type=float, help="step (mm or deg)")
+    p.add_argument(
+        "--table", action="store_true", help="Table 3: every axis over its full reachable range"
+    )
+    p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 9 for the sweep")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    platform = platform_from_args(args)
+    if args.table:
+        sweeps = [full_range_sweep(platform, axis) for axis in AXES]
+        if args.json:
+            print_json({"platform": platform.name, "rows": [table_row(s) for s in sweeps]})
+        else:
+            Console().print(table3(platform.name, sweeps))
+        return 0
+    missing = [n for n in ("start", "stop", "step") if getattr(args, n) is None]
+    if missing and len(missing) < 3:
+        raise InputError(
+            f"--{missing[0].replace('start', 'from').replace('stop', 'to')}",
+            None,
+            "give --from, --to and --step together",
+        )
+    s = (
+        full_range_sweep(platform, args.axis)
+        if missing
+        else sweep(platform, args.axis, args.start, args.stop, args.step)
+    )
+    if args.plot:
+        from stewart_apc.plots import plot_efficiency
+
+        plot_efficiency([s], args.plot)
+    if args.json:
+        print_json(s.to_json())
+    else:
+        Console().print(sweep_table(s))
+    return 0
+
+
+def table_row(s) -> dict:
+    return {
+        "axis": s.axis,
+        "unit": s.unit,
+        "full_range": s.reachable_range,
+        "usable": s.usable,
+        "restricted": s.usable != s.reachable_range,
+        "lowest_ratio": None if s.lowest_ratio is None else round(s.lowest_ratio, 4),
+    }
+
+
+def table3(name: str, sweeps) -> Table:
+    t = Table(title=f"Table 3: preload distribution efficiency, {name}")
+    for col in ("axis", "full range", "usable range", "lowest |ratio|"):
+        t.add_column(col, justify="right")
+    for s in sweeps:
+        row = table_row(s)
+        t.add_row(
+            s.axis,
+            _span(row["full_range"], s.unit),
+            "full range" if not row["restricted"] else _span(row["usable"], s.unit),
+            "-" if row["lowest_ratio"] is None else f"{row['lowest_ratio']:.3f}",
+        )
+    return t
+
+
+def sweep_table(s) -> Table:
+    usable = s.usable
+    t = Table(
+        title=f"{s.platform}: preload ratios along {s.axis} ({s.unit}); usable "
+        f"{_span(usable, s.unit)}, lowest |ratio| "
+        f"{'-' if s.lowest_ratio is None else f'{s.lowest_ratio:.3f}'}"
+    )
+    t.add_column(s.unit, justify="right")
+    for i in range(6):
+        t.add_column(f"r{i + 1}", justify="right")
+    t.add_column("ok", justify="center")
+    for v, row, ok, reach in zip(s.values, s.ratios, s.usable_mask, s.reachable, strict=True):
+        mark = "yes" if ok else ("no" if reach else "out")
+        t.add_row(f"{v:g}", *(f"{r:+.3f}" for r in row), mark)
+    return t
+
+
+def _span(span, unit: str) -> str:
+    return "none" if span is None else f"{span[0]:g} to {span[1]:g} {unit}"

@@ -9,7 +9,7 @@ all six ratios share one sign (Eq. 17 holds) and each is outside the low-efficie
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -121,7 +121,7 @@ def axis_poses(platform: Platform, axis: str, values: np.ndarray) -> np.ndarray:
 def preload_ratios(platform: Platform, poses: np.ndarray) -> np.ndarray:
     """``(N, 6, m)``: ``B`` of Eq. 15 at each pose, the legs' forces per newton of preload."""
     geo = leg_geometry(platform, poses)
-    zero = np.zeros((len(poses), 6))
+    zero = np.zeros((len(geo.lengths), 6))
     return affine_from_platform_wrench(geo.jacobian, zero).B
 
 
@@ -150,10 +150,18 @@ def sweep(
 
 
 def full_range_sweep(platform: Platform, axis: str, step: float | None = None) -> EfficiencySweep:
-    """A sweep over the whole reachable range of ``axis`` (the stroke and joint limits)."""
+    """A sweep over the whole reachable range of ``axis`` around home (stroke, joint-angle
+    and conditioning limits), at ``step`` (default 1 mm or 0.25 deg)."""
     step = step or (1.0 if axis.startswith("t") else 0.25)
     limit = 400.0 if axis.startswith("t") else 60.0
-    return sweep(platform, axis, -limit, limit, step)
+    wide = sweep(platform, axis, -limit, limit, step)
+    span = wide.reachable_range
+    if span is None:
+        raise InputError("platform", platform.name, "its home pose is outside its workspace")
+    keep = (wide.values >= span[0]) & (wide.values <= span[1])
+    return replace(
+        wide, values=wide.values[keep], ratios=wide.ratios[keep], reachable=wide.reachable[keep]
+    )
 
 
 def _range_around_zero(values: np.ndarray, mask: np.ndarray) -> tuple[float, float] | None:

@@ -11,6 +11,7 @@ tree configuration, velocity and acceleration.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,11 +21,11 @@ import pinocchio as pin
 from stewart_apc.description import Platform
 from stewart_apc.errors import InputError
 from stewart_apc.kinematics import as_batch
-from stewart_apc.pose import rotation_matrix
+from stewart_apc.pose import dot, rotation_matrix
 from stewart_apc.urdf import PLATFORM_JOINT, embedded_platform, leg_names, parse_urdf_text
 
-# Index tables of a batched cross product a x b = a[_P] b[_Q] - a[_Q] b[_P]; cheaper than
-# np.cross on the (N, legs, 3) arrays of one control tick.
+# Index arrays of a x b = a[_P] b[_Q] - a[_Q] b[_P]: on the (N, legs, 3) arrays of one control
+# tick, array indices cost a third of np.cross and half of index lists.
 _P = np.array([1, 2, 0])
 _Q = np.array([2, 0, 1])
 
@@ -47,7 +48,8 @@ class LegChains:
 
     ``platform_q`` (7,) and ``platform_v`` (6,) index the free-flyer; ``leg_q``/``leg_v``
     (n, 3) the joints ``(u1, u2, actuator)`` of each leg. ``base_joints`` ``A_k`` (n, 3),
-    ``frames`` ``U_k`` (n, 3, 3), ``platform_joints`` ``b_k`` (n, 3).
+    ``frames`` ``U_k`` (n, 3, 3), ``platform_joints`` ``b_k`` (n, 3); ``angle_axis`` (n, 3) complex,
+    ``z_U - i y_U``, so that ``s . angle_axis = cos t2 e^{i t1}``.
     """
 
     platform_joint: int
@@ -58,6 +60,7 @@ class LegChains:
     base_joints: np.ndarray
     frames: np.ndarray
     platform_joints: np.ndarray
+    angle_axis: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -168,61 +171,64 @@ def chain_state(
         raise InputError("multibody", multibody.model.name, "is not a Stewart tree with legs")
     pose = as_batch(pose, 6, "pose")
     n = len(pose)
-    twist = np.broadcast_to(as_batch(twist, 6, "twist"), (n, 6))
-    accel = np.broadcast_to(as_batch(accel, 6, "acceleration"), (n, 6))
+    motion = np.concatenate([_batch(twist, "twist", n), _batch(accel, "acceleration", n)], 1)
+    motion = motion.reshape(n, 4, 3)  # rows v, omega, a, alpha
 
     R = rotation_matrix(pose[:, 3:])
-    Rb = np.matmul(legs.platform_joints, R.transpose(0, 2, 1))
+    RT = R.transpose(0, 2, 1)
+    Rb = legs.platform_joints @ RT
     d = pose[:, None, :3] + Rb - legs.base_joints
-    l = np.sqrt(np.einsum("nki,nki->nk", d, d))
-    s = d / l[..., None]
-    w = twist[:, None, 3:]
-    wRb = _cross(w, Rb)
-    vB = twist[:, None, :3] + wRb
-    aB = accel[:, None, :3] + _cross(accel[:, None, 3:], Rb) + _cross(w, wRb)
-    ld = np.einsum("nki,nki->nk", s, vB)
-    sd = (vB - ld[..., None] * s) / l[..., None]
-    ldd = np.einsum("nki,nki->nk", s, aB) + l * np.einsum("nki,nki->nk", sd, sd)
-    sdd = (aB - ldd[..., None] * s - 2.0 * ld[..., None] * sd) / l[..., None]
-    u, ud, udd = np.moveaxis(np.matmul(np.stack([s, sd, sdd], axis=2), legs.frames), 2, 0)
+    l = np.sqrt(dot(d, d))[..., None]
+    s = d / l
+    turn = _cross(motion[:, None, 1::2], Rb[:, :, None])  # omega x Rb, alpha x Rb
+    vB = motion[:, None, 0] + turn[:, :, 0]
+    aB = motion[:, None, 2] + turn[:, :, 1] + _cross(motion[:, None, 1], turn[:, :, 0])
+    ld = dot(s, vB)[..., None]
+    sd = (vB - ld * s) / l
+    ldd = dot(s, aB)[..., None] + l * dot(sd, sd)[..., None]
+    sdd = (aB - ldd * s - 2.0 * ld * sd) / l
 
-    rho = u[..., 1] ** 2 + u[..., 2] ** 2
-    c2 = np.sqrt(rho)
-    t1 = np.arctan2(-u[..., 1], u[..., 2])
-    t2 = np.arctan2(u[..., 0], c2)
-    t1d = (u[..., 1] * ud[..., 2] - u[..., 2] * ud[..., 1]) / rho
-    t2d = ud[..., 0] / c2
-    t1dd = (u[..., 1] * udd[..., 2] - u[..., 2] * udd[..., 1]) / rho - 2.0 * t1d * (
-        u[..., 1] * ud[..., 1] + u[..., 2] * ud[..., 2]
-    ) / rho
-    t2dd = (udd[..., 0] + u[..., 0] * t2d**2) / c2
+    # u = U^T s (and its rates); z = u_2 - i u_1 = cos t2 e^{i t1}, so t1 = arg z and its
+    # rates are Im(z'/z) and Im(z''/z - (z'/z)^2); u_0 = sin t2
+    u = np.concatenate([s[:, :, None], sd[:, :, None], sdd[:, :, None]], 2) @ legs.frames
+    z, u0 = u[..., 2] - 1j * u[..., 1], u[..., 0]
+    c2 = np.abs(z[..., :1])
+    r1 = z[..., 1] / z[..., 0]
+    chain = np.empty((n, len(s[0]), 3, 3))  # (q, v, a) x (u1, u2, actuator)
+    chain[:, :, 0, 0] = np.angle(z[..., 0])
+    chain[:, :, 1, 0] = r1.imag
+    chain[:, :, 2, 0] = (z[..., 2] / z[..., 0] - r1 * r1).imag
+    chain[:, :, 0, 1] = np.arctan2(u0[..., 0], c2[..., 0])
+    chain[:, :, 1:, 1] = u0[..., 1:] / c2
+    chain[:, :, 2, 1] += u0[..., 0] * chain[:, :, 1, 1] ** 2 / c2[..., 0]
+    chain[:, :, :, 2] = np.concatenate([l, ld, ldd], -1)
 
-    # d(t1, t2)/ds in the U frame, then in O, projected normal to s and divided by l
-    grad = np.zeros((n, len(l[0]), 2, 3))
-    grad[..., 0, 1] = -u[..., 2] / rho
-    grad[..., 0, 2] = u[..., 1] / rho
-    grad[..., 1, 0] = 1.0 / c2
-    grad = np.matmul(grad, legs.frames.transpose(0, 2, 1)[None])
-    grad = (grad - np.einsum("nkji,nki->nkj", grad, s)[..., None] * s[:, :, None, :]) / l[
-        ..., None, None
-    ]
-    lin = np.concatenate([grad, s[:, :, None, :]], axis=2)
-    rows = np.concatenate([lin, _cross(Rb[:, :, None, :], lin)], axis=-1)
+    # rows of G: d(t1, t2)/ds = (Im(w / z), x_U / cos t2) with w = angle_axis; their parts
+    # normal to s divided by l (w . s = z, so Im(w / z) already is normal), then the
+    # actuator row s; the angular halves are R b_k x each
+    rows = np.empty((n, len(s[0]), 3, 6))
+    rows[:, :, 0, :3] = (legs.angle_axis / z[..., :1]).imag / l
+    rows[:, :, 1, :3] = (legs.frames[:, :, 0] - u0[..., :1] * s) / (c2 * l)
+    rows[:, :, 2, :3] = s
+    rows[..., 3:] = _cross(Rb[:, :, None], rows[..., :3])
 
     model = multibody.model
     q = np.zeros((n, model.nq))
-    v = np.zeros((n, model.nv))
-    a = np.zeros((n, model.nv))
-    q[:, legs.leg_q] = np.stack([t1, t2, l], axis=-1)
-    v[:, legs.leg_v] = np.stack([t1d, t2d, ld], axis=-1)
-    a[:, legs.leg_v] = np.stack([t1dd, t2dd, ldd], axis=-1)
+    va = np.zeros((2, n, model.nv))
+    q[:, legs.leg_q] = chain[:, :, 0]
+    va[:, :, legs.leg_v] = chain[:, :, 1:].transpose(2, 0, 1, 3)
     q[:, legs.platform_q[:3]] = pose[:, :3]
     q[:, legs.platform_q[3:]] = _quaternion(pose[:, 3:])
-    local = np.matmul(np.stack([twist[:, :3], twist[:, 3:], accel[:, :3], accel[:, 3:]], 1), R)
-    v[:, legs.platform_v] = local[:, :2].reshape(n, 6)
-    a[:, legs.platform_v[:3]] = local[:, 2] - _cross(local[:, 1], local[:, 0])
-    a[:, legs.platform_v[3:]] = local[:, 3]
-    return ChainState(q=q, v=v, a=a, R=R, rows=rows)
+    local = motion @ R
+    va[0][:, legs.platform_v] = local[:, :2].reshape(n, 6)
+    va[1][:, legs.platform_v[:3]] = local[:, 2] - _cross(local[:, 1], local[:, 0])
+    va[1][:, legs.platform_v[3:]] = local[:, 3]
+    return ChainState(q=q, v=va[0], a=va[1], R=R, rows=rows)
+
+
+def _batch(x: np.ndarray, name: str, n: int) -> np.ndarray:
+    arr = as_batch(x, 6, name)
+    return arr if len(arr) == n else np.broadcast_to(arr, (n, 6))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -231,18 +237,30 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _quaternion(angles: np.ndarray) -> np.ndarray:
     """``(x, y, z, w)`` (Pinocchio's order) of ``Rz Ry Rx`` for angles ``(N, 3)``."""
+    if len(angles) == 1:
+        # one control tick: scalar trigonometry beats a dozen tiny array operations
+        h = (0.5 * angles[0]).tolist()
+        cx, cy, cz = math.cos(h[0]), math.cos(h[1]), math.cos(h[2])
+        sx, sy, sz = math.sin(h[0]), math.sin(h[1]), math.sin(h[2])
+        return np.array(
+            [
+                [
+                    cz * cy * sx - sz * sy * cx,
+                    cz * sy * cx + sz * cy * sx,
+                    sz * cy * cx - cz * sy * sx,
+                    cz * cy * cx + sz * sy * sx,
+                ]
+            ]
+        )
     h = 0.5 * angles
     cx, cy, cz = np.cos(h).T
     sx, sy, sz = np.sin(h).T
-    return np.stack(
-        [
-            cz * cy * sx - sz * sy * cx,
-            cz * sy * cx + sz * cy * sx,
-            sz * cy * cx - cz * sy * sx,
-            cz * cy * cx + sz * sy * sx,
-        ],
-        axis=-1,
-    )
+    quat = np.empty((len(angles), 4))
+    quat[:, 0] = cz * cy * sx - sz * sy * cx
+    quat[:, 1] = cz * sy * cx + sz * cy * sx
+    quat[:, 2] = sz * cy * cx - cz * sy * sx
+    quat[:, 3] = cz * cy * cx + sz * sy * sx
+    return quat
 
 
 def _urdf_text(source: str | Path) -> tuple[str, str]:
@@ -319,6 +337,8 @@ def _leg_chains(
             )
         ids.append(jid)
     ids = np.array(ids, dtype=int)
+    U = np.array([model.jointPlacements[int(j)].rotation for j in ids[:, 0]])
+    b = np.array([c.placement2.translation for c in closures])
     return LegChains(
         platform_joint=platform,
         platform_q=np.arange(7) + model.idx_qs[platform],
@@ -326,8 +346,9 @@ def _leg_chains(
         leg_q=np.array([[model.idx_qs[int(j)] for j in row] for row in ids]),
         leg_v=np.array([[model.idx_vs[int(j)] for j in row] for row in ids]),
         base_joints=np.array([model.jointPlacements[int(j)].translation for j in ids[:, 0]]),
-        frames=np.array([model.jointPlacements[int(j)].rotation for j in ids[:, 0]]),
-        platform_joints=np.array([c.placement2.translation for c in closures]),
+        frames=U,
+        platform_joints=b,
+        angle_axis=U[:, :, 2] - 1j * U[:, :, 1],
     )
 
 

@@ -1,0 +1,78 @@
+r"""Exact closed-chain inverse dynamics of the 6+m-leg multibody, through Pinocchio.
+
+The tree of :mod:`stewart_apc.urdf` (free-flyer platform, each leg a universal joint, a
+cylinder, a prismatic actuator and a piston) obeys
+
+.. math:: \tau_{\mathrm{rnea}}(q, \dot q, \ddot q) = S^T u + J_c^T \lambda + J_e^T w
+
+with the actuator forces :math:`u` on the prismatic joints, the 3(6+m) spherical-joint
+forces :math:`\lambda` and the external wrench :math:`w`. The loop-closing velocities are
+:math:`\dot q = G\,(v, \omega)` (:func:`stewart_apc.multibody.chain_state`), and
+:math:`J_c G = 0`, so projecting with :math:`G^T` removes every constraint force:
+
+.. math:: G^T \tau_{\mathrm{rnea}} - X w = (S G)^T u = J^T u ,
+
+with :math:`S G = J` the leg Jacobian of Eq. 5 and :math:`X w` the external wrench about o,
+all in O. Splitting :math:`J^T u` over legs 1-6 and the redundant legs gives
+:math:`u_{1..6} = a + B f_r` (Eq. 15's affine form, exact here: platform, cylinder and piston
+inertia of every leg, Coriolis and gravity included).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from stewart_apc.affine import AffineForces, affine_from_platform_wrench
+from stewart_apc.description import Platform
+from stewart_apc.kinematics import as_batch
+from stewart_apc.multibody import Multibody, chain_state, load_multibody
+from stewart_apc.pose import cross
+from stewart_apc.urdf import write_urdf
+
+
+class RigidModel:
+    """Closed-chain inverse dynamics of the full multibody (Pinocchio's RNEA on the tree,
+    loop-constraint forces projected out)."""
+
+    name = "rigid"
+    summary = "exact multibody inverse dynamics (Pinocchio): platform, cylinders and pistons"
+
+    def __init__(self, platform: Platform):
+        self.platform = platform
+        self.multibody: Multibody = load_multibody(write_urdf(platform))
+        model = self.multibody.model
+        self._model = model
+        self._data = model.createData()
+        model.gravity = pin.Motion(np.asarray(platform.gravity, dtype=float), np.zeros(3))
+        legs = self.multibody.legs
+        self._leg_v = legs.leg_v
+        self._force_v = legs.platform_v[:3]
+        self._moment_v = legs.platform_v[3:]
+
+    def affine(
+        self,
+        pose: np.ndarray,
+        twist: np.ndarray,
+        accel: np.ndarray,
+        wrench: np.ndarray,
+    ) -> AffineForces:
+        """Leg forces of legs 1-6 as ``a + B f_r`` for states ``(N, 6)`` or ``(6,)``."""
+        state = chain_state(self.multibody, pose, twist, accel)
+        n = len(state.q)
+        w_e = np.broadcast_to(as_batch(wrench, 6, "wrench"), (n, 6))
+        model, data = self._model, self._data
+        tau = np.empty_like(state.v)
+        for k in range(n):
+            tau[k] = pin.rnea(model, data, state.q[k], state.v[k], state.a[k])
+        R = state.R
+        # G^T tau: the free-flyer's local wrench turned into O, plus every leg joint's
+        # generalised force carried to the platform along its row of G
+        legs = np.einsum("nkj,nkjc->nc", tau[:, self._leg_v], state.rows)
+        force = legs[:, :3] + (R @ tau[:, self._force_v, None])[..., 0]
+        moment = legs[:, 3:] + (R @ tau[:, self._moment_v, None])[..., 0]
+        r_e = R @ self.platform.interaction_point
+        W = np.concatenate(
+            [force - w_e[:, :3], moment - w_e[:, 3:] - cross(r_e, w_e[:, :3])], axis=-1
+        )
+        return affine_from_platform_wrench(state.rows[:, :, 2, :], W)

@@ -54,3 +54,48 @@ def plot_efficiency(sweeps: Sequence[EfficiencySweep], path: str | Path) -> Path
 
 def _span(span, unit: str) -> str:
     return "none" if span is None else f"{span[0]:g} to {span[1]:g} {unit}"
+
+
+def plot_optimisation(run, path: str | Path, safe_edge: float | None = None) -> Path:
+    """Figs. 10 and 11: (a) the six legs' control forces with the backlash-free threshold
+    and the danger-zone edge, (b) the redundant leg's preload."""
+    fig, (ax_f, ax_p) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True)
+    for i in range(6):
+        ax_f.plot(run.t, run.leg_forces[:, i], lw=1.2, label=f"leg {i + 1}")
+    sign = 1.0 if run.leg_forces[0].sum() >= 0 else -1.0
+    ax_f.axhline(
+        sign * run.limits_threshold,
+        color="#e7298a",
+        ls="--",
+        lw=1.2,
+        label=f"backlash-free threshold {run.limits_threshold:g} N",
+    )
+    if safe_edge is not None:
+        ax_f.axhline(
+            sign * safe_edge,
+            color="#e7298a",
+            ls=":",
+            lw=1,
+            label=f"danger-zone edge {safe_edge:g} N",
+        )
+    ax_f.set_ylabel("control force (N)")
+    ax_f.set_title(
+        f"(a) leg forces, {run.case}, strategy {run.strategy}, model {run.model}", fontsize=10
+    )
+    ax_f.legend(fontsize=7, ncol=4)
+    ax_f.grid(alpha=0.3)
+    for j in range(run.preload.shape[1]):
+        ax_p.plot(run.t, run.preload[:, j], color="k", lw=1.4)
+    ax_p.set_ylabel("redundant preload (N)")
+    ax_p.set_xlabel("time (s)")
+    ax_p.set_title(
+        f"(b) preload: peak {abs(run.preload).max():.0f} N, violations {int(run.violations.sum())}",
+        fontsize=10,
+    )
+    ax_p.grid(alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

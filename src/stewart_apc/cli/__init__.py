@@ -13,7 +13,7 @@ import sys
 
 from stewart_apc.errors import ConvergenceError, InputError
 
-COMMANDS = ["efficiency", "demo"]
+COMMANDS = ["efficiency", "demo", "simulate"]
 
 
 def build_parser() -> argparse.ArgumentParser:

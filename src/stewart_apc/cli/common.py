@@ -43,3 +43,25 @@ def parse_vector(text: str, length: int, field: str) -> np.ndarray:
 def print_json(data: Any) -> None:
     json.dump(data, sys.stdout, indent=None, separators=(", ", ": "))
     sys.stdout.write("\n")
+
+
+def parse_options(pairs: list[str], field: str = "--strategy-option") -> dict[str, Any]:
+    """``["solver=osqp", "weight=0.1"]`` to ``{"solver": "osqp", "weight": 0.1}``."""
+    options: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise InputError(field, pair, "expected KEY=VALUE")
+        options[key.strip()] = _scalar(text.strip())
+    return options
+
+
+def _scalar(text: str) -> Any:
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text

@@ -1,0 +1,153 @@
+"""``stewart-apc simulate``: the paper's simulations, one subcommand each."""
+
+from __future__ import annotations
+
+import argparse
+
+from rich.console import Console
+from rich.table import Table
+
+from stewart_apc.cli import example_epilog
+from stewart_apc.cli.common import (
+    add_platform_argument,
+    parse_options,
+    parse_vector,
+    platform_from_args,
+    print_json,
+)
+from stewart_apc.cli.progress import progress_bar
+from stewart_apc.dynamics import MODELS
+from stewart_apc.preload import load_strategy
+from stewart_apc.trajectories import OPTIMISATION_CASES, case_named
+
+SIMULATIONS = ["optimisation"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="run a simulation of the paper (optimisation, force control, experiment)",
+        description="Closed-loop simulations that run the same tick code as the rig.",
+        epilog=example_epilog(
+            "stewart-apc simulate optimisation --platform paper-upper --case shear-x "
+            "--strategy incremental --json",
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    inner = p.add_subparsers(dest="simulation", metavar="SIMULATION", required=True)
+    register_optimisation(inner)
+
+
+def add_strategy_arguments(p: argparse.ArgumentParser, default: str = "interval") -> None:
+    p.add_argument(
+        "--strategy",
+        default=default,
+        help=f"preload strategy plugin (default {default}; see 'stewart-apc strategies')",
+    )
+    p.add_argument(
+        "--strategy-option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="option passed to the strategy, e.g. solver=osqp (repeatable)",
+    )
+
+
+def strategy_from_args(args: argparse.Namespace):
+    return load_strategy(args.strategy, **parse_options(args.strategy_option))
+
+
+def register_optimisation(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "optimisation",
+        help="Section 4.2: the preload optimiser against a stiff environment (Figs. 10, 11)",
+        description="The platform deforms a stiff environment about the interaction point "
+        "(+-3 mm or +-10 deg, 0.1 Hz, 3 cycles, +-0.1 mm on all translations) while the "
+        "preload strategy runs at the control rate on the measured wrench. 'violations' "
+        "counts ticks on which a leg leaves the backlash-free region of Eq. 1.",
+        epilog=example_epilog(
+            "stewart-apc simulate optimisation --case shear-x --strategy incremental --json",
+            "stewart-apc simulate optimisation --case bending-x --plot fig11.png",
+            "stewart-apc simulate optimisation --case shear-y --model rigid --noise --delay 1 "
+            "--out run.csv",
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_platform_argument(p)
+    p.add_argument(
+        "--case",
+        default="shear-x",
+        choices=list(OPTIMISATION_CASES),
+        help="load case (default shear-x)",
+    )
+    add_strategy_arguments(p)
+    p.add_argument(
+        "--model",
+        default="static",
+        choices=list(MODELS),
+        help="dynamics model for (a, B) (default static, as in the paper)",
+    )
+    p.add_argument("--rate", type=float, default=100.0, help="control rate in Hz (default 100)")
+    p.add_argument(
+        "--stiffness",
+        help="environment stiffness kx,ky,kz (N/mm),krx,kry,krz "
+        "(N*m/deg); default 100,100,400,8,8,4",
+    )
+    p.add_argument(
+        "--noise",
+        action="store_true",
+        help="add the load cell's noise (+-6 N, +-0.3 N*m) to the measured wrench",
+    )
+    p.add_argument("--delay", type=int, default=0, help="measurement delay in ticks")
+    p.add_argument("--seed", type=int, default=0, help="noise seed")
+    p.add_argument("--out", metavar="FILE", help="write the time series (.csv or .parquet)")
+    p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 10/11")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run_optimisation)
+
+
+def run_optimisation(args: argparse.Namespace) -> int:
+    from stewart_apc.sim.optimisation import PAPER_STIFFNESS, simulate_optimisation
+
+    platform = platform_from_args(args)
+    case = case_named(args.case, OPTIMISATION_CASES)
+    strategy = strategy_from_args(args)
+    stiffness = (
+        tuple(parse_vector(args.stiffness, 6, "stiffness")) if args.stiffness else PAPER_STIFFNESS
+    )
+    with progress_bar(f"{case.name} / {strategy.name}", quiet=args.json) as update:
+        run = simulate_optimisation(
+            platform,
+            case,
+            strategy,
+            model=args.model,
+            rate_hz=args.rate,
+            stiffness=stiffness,
+            noise=args.noise,
+            delay_ticks=args.delay,
+            seed=args.seed,
+            progress=update,
+        )
+    if args.out:
+        from stewart_apc.timeseries import write_columns
+
+        write_columns(run.columns(), args.out)
+    if args.plot:
+        from stewart_apc.plots import plot_optimisation
+
+        plot_optimisation(run, args.plot, platform.limits.threshold + platform.limits.margin)
+    summary = run.summary()
+    if args.json:
+        print_json(summary)
+    else:
+        Console().print(summary_table(f"optimisation on {platform.name}", summary))
+    return 0
+
+
+def summary_table(title: str, summary: dict) -> Table:
+    t = Table(title=title, show_header=False)
+    t.add_column("", style="bold")
+    t.add_column("", justify="right")
+    for key, value in summary.items():
+        t.add_row(key, str(value))
+    return t

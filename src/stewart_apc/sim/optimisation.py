@@ -1,0 +1,169 @@
+r"""Section 4.2: the preload optimiser at 100 Hz while the platform deforms a stiff
+environment (Figs. 10, 11).
+
+The trajectory and the environment's wrench are computed for the whole run at once; the
+dynamics model turns them into the affine model :math:`f = a + B f_r` in one batch (as in
+the paper, Eq. 15 with the measured wrench). The strategy then runs tick by tick, exactly
+as it would on the rig, on the *measured* wrench (optional load-cell noise and a one-tick
+delay), while the legs feel the *true* one.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from stewart_apc.description import Platform
+from stewart_apc.dynamics import make_model
+from stewart_apc.environment import StiffEnvironment
+from stewart_apc.errors import InputError
+from stewart_apc.preload import PreloadProblem, Status, Strategy
+from stewart_apc.trajectories import LoadCase, platform_trajectory
+
+# Table 4's stiffness is lost. These values (N/mm, N*m/deg) make the x-shear case's optimal
+# preload peak near 1.2 kN and the x-bending case's near 0.65 kN, as Figs. 10 and 11 show.
+PAPER_STIFFNESS = (100.0, 100.0, 400.0, 8.0, 8.0, 4.0)
+WRENCH_NOISE = (6.0, 6.0, 6.0, 0.3, 0.3, 0.3)  # the AMTI load cell's noise, N and N*m
+
+
+@dataclass(frozen=True)
+class OptimisationRun:
+    """Time series of one run: ``t`` (N,), ``pose``/``wrench``/``measured`` (N, 6),
+    ``preload`` (N, m), ``leg_forces`` (N, 6) under the true wrench, ``status`` (N,) of
+    :class:`Status` values, ``margin`` (N,), ``solve_us`` (N,)."""
+
+    case: str
+    strategy: str
+    model: str
+    limits_threshold: float
+    limits_max: float
+    t: np.ndarray
+    pose: np.ndarray
+    wrench: np.ndarray
+    measured: np.ndarray
+    preload: np.ndarray
+    leg_forces: np.ndarray
+    status: np.ndarray
+    margin: np.ndarray
+    solve_us: np.ndarray
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def violations(self) -> np.ndarray:
+        """Per tick: some leg outside the backlash-free region of Eq. 1 (one sign, set by
+        the first tick, for the whole task; ``f_bt <= |f_i| <= f_max``)."""
+        sign = 1.0 if self.leg_forces[0].sum() >= 0 else -1.0
+        signed = sign * self.leg_forces
+        return np.any((signed < self.limits_threshold) | (signed > self.limits_max), axis=1)
+
+    def summary(self) -> dict:
+        return {
+            "case": self.case,
+            "strategy": self.strategy,
+            "model": self.model,
+            "ticks": len(self.t),
+            "min_leg_force": round(float(np.abs(self.leg_forces).min()), 3),
+            "max_leg_force": round(float(np.abs(self.leg_forces).max()), 3),
+            "max_preload": round(float(np.abs(self.preload).max()), 3),
+            "mean_preload": round(float(np.abs(self.preload).mean()), 3),
+            "danger_ticks": int(np.sum(self.status == Status.DANGER.value)),
+            "infeasible_ticks": int(np.sum(self.status == Status.INFEASIBLE.value)),
+            "violations": int(self.violations.sum()),
+            "solve_us_median": round(float(np.median(self.solve_us)), 2),
+            "solve_us_max": round(float(self.solve_us.max()), 2),
+        }
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Flat named columns for CSV or Parquet."""
+        cols = {"t_s": self.t}
+        for j, name in enumerate(("x_m", "y_m", "z_m", "rx_rad", "ry_rad", "rz_rad")):
+            cols[name] = self.pose[:, j]
+        for j, name in enumerate(("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")):
+            cols[name] = self.wrench[:, j]
+            cols[f"measured_{name}"] = self.measured[:, j]
+        for j in range(self.preload.shape[1]):
+            cols[f"preload_{j + 1}_N"] = self.preload[:, j]
+        for j in range(6):
+            cols[f"leg_{j + 1}_N"] = self.leg_forces[:, j]
+        cols["status"] = self.status
+        cols["margin_N"] = self.margin
+        cols["solve_us"] = self.solve_us
+        return cols
+
+
+def simulate_optimisation(
+    platform: Platform,
+    case: LoadCase,
+    strategy: Strategy,
+    model: str = "static",
+    rate_hz: float = 100.0,
+    stiffness: tuple[float, ...] = PAPER_STIFFNESS,
+    noise: bool = False,
+    delay_ticks: int = 0,
+    seed: int = 0,
+    progress=None,
+) -> OptimisationRun:
+    """Run ``strategy`` at ``rate_hz`` through ``case`` against a stiff environment
+    (``stiffness`` in N/mm and N*m/deg, about the interaction point)."""
+    if not 1.0 <= rate_hz <= 10_000.0:
+        raise InputError("rate_hz", rate_hz, "must lie in [1, 10000]")
+    if delay_ticks < 0:
+        raise InputError("delay_ticks", delay_ticks, "must not be negative")
+    t = np.arange(0.0, case.duration + 0.5 / rate_hz, 1.0 / rate_hz)
+    pose, twist, accel = platform_trajectory(platform, case, t)
+    wrench = StiffEnvironment.from_edge(platform, list(stiffness)).wrench(pose)
+    rng = np.random.default_rng(seed)
+    measured = wrench + (rng.normal(size=wrench.shape) * WRENCH_NOISE if noise else 0.0)
+    if delay_ticks:
+        measured = np.concatenate(
+            [np.repeat(measured[:1], delay_ticks, 0), measured[:-delay_ticks]]
+        )
+    dyn = make_model(model, platform)
+    true = dyn.affine(pose, twist, accel, wrench)
+    seen = dyn.affine(pose, twist, accel, measured)
+
+    n, m = len(t), true.B.shape[2]
+    preload = np.empty((n, m))
+    status = np.empty(n, dtype=object)
+    margin = np.empty(n)
+    solve_us = np.empty(n)
+    previous = None
+    sign = "auto"
+    for k in range(n):
+        problem = PreloadProblem(seen.a[k], seen.B[k], platform.limits, previous, sign)
+        started = time.perf_counter()
+        solution = strategy.solve(problem)
+        solve_us[k] = (time.perf_counter() - started) * 1e6
+        preload[k] = previous = solution.preload
+        status[k] = solution.status.value
+        margin[k] = solution.margin
+        if sign == "auto":
+            # Eq. 1 fixes each leg's sign for the whole task: the first tick chooses it.
+            sign = "compression" if solution.leg_forces.sum() >= 0 else "tension"
+        if progress is not None:
+            progress(k + 1, n)
+    return OptimisationRun(
+        case=case.name,
+        strategy=strategy.name,
+        model=model,
+        limits_threshold=platform.limits.threshold,
+        limits_max=platform.limits.max_force,
+        t=t,
+        pose=pose,
+        wrench=wrench,
+        measured=measured,
+        preload=preload,
+        leg_forces=true.leg_forces(preload),
+        status=status.astype(str),
+        margin=margin,
+        solve_us=solve_us,
+        settings={
+            "rate_hz": rate_hz,
+            "stiffness": list(stiffness),
+            "noise": noise,
+            "delay_ticks": delay_ticks,
+            "seed": seed,
+        },
+    )

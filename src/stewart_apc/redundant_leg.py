@@ -69,7 +69,8 @@ class RedundantLegParams:
       motor and actuator manuals, which are in SI; 5 N s/m is a light viscous drag next to
       the rotor's reflected 27 kN s/m, and 5 N s/mm would still be only a fifth of it, so
       the choice barely moves the force tracking.
-    - ``piston_mass`` ``M_b`` (kg), ``msd_piston_mass`` ``m_s`` (kg): 2 and 1, legible.
+    - ``piston_mass`` ``M_b`` (kg), ``msd_piston_mass`` ``m_s`` (kg): 2 and 1, legible;
+      ``m_s`` may be zero, the ideal the paper names, as it only enters Eq. 21.
     - ``msd_stiffness`` ``k`` (N/m): 100 N/mm. Fixed by the text: the 0.05 mm actuator
       backlash "can only result in 5 N disturbance with the selected spring stiffness".
     - ``msd_damping`` ``c`` (N s/m): 5 N s/mm. The MSD rows were chosen per millimetre like

@@ -424,6 +424,6 @@ redundant_sign = "both"
 margin_N = 10.0
 resolution_N = 2.0
 step_N = 20.0
-initial_N = 100.0
+initial_N = -100.0
 ]]></stewart_apc>
 </robot>

@@ -26,7 +26,7 @@ import pinocchio as pin
 from stewart_apc.affine import AffineForces, affine_from_platform_wrench
 from stewart_apc.description import Platform
 from stewart_apc.kinematics import as_batch
-from stewart_apc.multibody import Multibody, chain_state, load_multibody
+from stewart_apc.multibody import ChainState, Multibody, chain_state, load_multibody
 from stewart_apc.pose import cross
 from stewart_apc.urdf import write_urdf
 
@@ -65,14 +65,25 @@ class RigidModel:
         tau = np.empty_like(state.v)
         for k in range(n):
             tau[k] = pin.rnea(model, data, state.q[k], state.v[k], state.a[k])
-        R = state.R
-        # G^T tau: the free-flyer's local wrench turned into O, plus every leg joint's
-        # generalised force carried to the platform along its row of G
-        legs = np.einsum("nkj,nkjc->nc", tau[:, self._leg_v], state.rows)
-        force = legs[:, :3] + (R @ tau[:, self._force_v, None])[..., 0]
-        moment = legs[:, 3:] + (R @ tau[:, self._moment_v, None])[..., 0]
-        r_e = R @ self.platform.interaction_point
-        W = np.concatenate(
-            [force - w_e[:, :3], moment - w_e[:, 3:] - cross(r_e, w_e[:, :3])], axis=-1
-        )
+        W = platform_force(state, tau, self._leg_v, self._force_v, self._moment_v)
+        r_e = state.R @ self.platform.interaction_point
+        W[:, :3] -= w_e[:, :3]
+        W[:, 3:] -= w_e[:, 3:] + cross(r_e, w_e[:, :3])
         return affine_from_platform_wrench(state.rows[:, :, 2, :], W)
+
+
+def platform_force(
+    state: ChainState,
+    tau: np.ndarray,
+    leg_v: np.ndarray,
+    force_v: np.ndarray,
+    moment_v: np.ndarray,
+) -> np.ndarray:
+    """``G^T tau`` (N, 6): the tree's generalised forces ``tau`` (N, nv) as one wrench on
+    the platform about o, in O. ``leg_v`` (n, 3) indexes each leg's joints, ``force_v`` and
+    ``moment_v`` the free-flyer's; the free-flyer's local wrench turns into O, every leg
+    joint's force reaches the platform along its row of G."""
+    W = np.einsum("nkj,nkjc->nc", tau[:, leg_v], state.rows)
+    W[:, :3] += (state.R @ tau[:, force_v, None])[..., 0]
+    W[:, 3:] += (state.R @ tau[:, moment_v, None])[..., 0]
+    return W

@@ -1,0 +1,148 @@
+"""EPOS2 CANopen transport with canopen + python-can.
+
+Configuration travels by SDO (expedited upload/download). The cycle uses PDOs: RPDO1
+carries the set point of the configured mode (transmission type 255, applied on
+arrival); on each SYNC the drive answers with TPDO1 (statusword, position actual value)
+and TPDO2 (velocity actual value), both transmission type 1. :meth:`map_pdos` writes that
+mapping into the drive and starts the node.
+"""
+
+import threading
+
+import can
+import canopen
+from canopen.sdo import SdoAbortedError, SdoCommunicationError
+
+from stewart_apc.drivers.faults import (
+    CommunicationTimeout,
+    ConnectionLost,
+    ObjectAccessError,
+    ProtocolError,
+)
+from stewart_apc_drivers.epos2.codes import describe_abort
+from stewart_apc_drivers.epos2.device import Feedback
+from stewart_apc_drivers.epos2.dictionary import (
+    POSITION_ACTUAL,
+    STATUSWORD,
+    VELOCITY_ACTUAL,
+    ObjectSpec,
+    object_dictionary,
+)
+
+SYNCHRONOUS = 1  # transmit on every SYNC
+ASYNCHRONOUS = 255  # act on arrival
+
+
+class CanopenLink:
+    """An EPOS2 node on a CAN bus; ``feedback_timeout`` bounds the wait for TPDOs (s)."""
+
+    def __init__(
+        self,
+        interface: str,
+        channel: str,
+        bitrate: int,
+        node_id: int,
+        sdo_timeout: float,
+        feedback_timeout: float,
+        target: ObjectSpec,
+    ):
+        self._feedback_timeout = feedback_timeout
+        self._target = target
+        self._network = canopen.Network()
+        self._network.NOTIFIER_CYCLE = 0.05  # bounds how long close() waits for the reader
+        try:
+            self._network.connect(interface=interface, channel=channel, bitrate=bitrate)
+        except (can.CanError, OSError, ValueError) as error:
+            raise ConnectionLost(f"cannot open CAN {interface}:{channel}: {error}") from error
+        self._node = canopen.RemoteNode(node_id, object_dictionary())
+        self._network.add_node(self._node)
+        self._node.sdo.RESPONSE_TIMEOUT = sdo_timeout
+        self._arrived = threading.Condition()
+        self._fresh: set[int] = set()
+        self._feedback = {STATUSWORD.index: 0, POSITION_ACTUAL.index: 0, VELOCITY_ACTUAL.index: 0}
+        self._setpoint = None
+
+    def upload(self, index: int, subindex: int) -> bytes:
+        return self._sdo(index, subindex, lambda: self._node.sdo.upload(index, subindex))
+
+    def download(self, index: int, subindex: int, data: bytes) -> None:
+        self._sdo(index, subindex, lambda: self._node.sdo.download(index, subindex, data))
+
+    def map_pdos(self) -> None:
+        """Map set point and feedback into PDOs on the drive, then start the node."""
+        self._bus(lambda: setattr(self._node.nmt, "state", "PRE-OPERATIONAL"))
+        node_id = self._node.id
+        command = self._node.rpdo[1]
+        command.clear()
+        self._setpoint = command.add_variable(self._target.index, self._target.subindex)
+        status = self._node.tpdo[1]
+        status.clear()
+        status.add_variable(STATUSWORD.index, STATUSWORD.subindex)
+        status.add_variable(POSITION_ACTUAL.index, POSITION_ACTUAL.subindex)
+        motion = self._node.tpdo[2]
+        motion.clear()
+        motion.add_variable(VELOCITY_ACTUAL.index, VELOCITY_ACTUAL.subindex)
+        for pdo, cob_id, transmission in (
+            (command, 0x200 + node_id, ASYNCHRONOUS),
+            (status, 0x180 + node_id, SYNCHRONOUS),
+            (motion, 0x280 + node_id, SYNCHRONOUS),
+        ):
+            pdo.cob_id = cob_id
+            pdo.trans_type = transmission
+            pdo.enabled = True
+            self._sdo(pdo.com_record.od.index, 1, pdo.save)
+        status.add_callback(self._on_feedback)
+        motion.add_callback(self._on_feedback)
+        self._bus(lambda: setattr(self._node.nmt, "state", "OPERATIONAL"))
+
+    def send_target(self, value: int) -> None:
+        if self._setpoint is None:
+            raise ProtocolError("set point sent before map_pdos() mapped RPDO1")
+        self._setpoint.raw = value
+        self._bus(self._node.rpdo[1].transmit)
+
+    def receive_feedback(self) -> Feedback:
+        with self._arrived:
+            self._fresh.clear()
+        self._bus(self._network.sync.transmit)
+        with self._arrived:
+            complete = self._arrived.wait_for(lambda: len(self._fresh) == 2, self._feedback_timeout)
+            if not complete:
+                raise CommunicationTimeout(
+                    f"node {self._node.id}: TPDOs after SYNC missing within "
+                    f"{self._feedback_timeout} s"
+                )
+            return Feedback(
+                statusword=self._feedback[STATUSWORD.index],
+                position=self._feedback[POSITION_ACTUAL.index],
+                velocity=self._feedback[VELOCITY_ACTUAL.index],
+            )
+
+    def close(self) -> None:
+        self._network.disconnect()
+
+    def _on_feedback(self, pdo) -> None:
+        with self._arrived:
+            for variable in pdo.map:
+                self._feedback[variable.index] = variable.raw
+            self._fresh.add(pdo.cob_id)
+            self._arrived.notify_all()
+
+    def _sdo(self, index: int, subindex: int, transfer):
+        try:
+            return self._bus(transfer)
+        except SdoAbortedError as error:
+            raise ObjectAccessError(
+                index, subindex, error.code, describe_abort(error.code)
+            ) from error
+        except SdoCommunicationError as error:
+            raise CommunicationTimeout(
+                f"node {self._node.id}: SDO 0x{index:04X}:{subindex:02X}: {error}"
+            ) from error
+
+    @staticmethod
+    def _bus(operation):
+        try:
+            return operation()
+        except (can.CanError, RuntimeError) as error:  # RuntimeError: bus already shut down
+            raise ConnectionLost(f"CAN bus: {error}") from error

@@ -1,0 +1,133 @@
+"""The EPOS2 objects this driver uses (EPOS2 Firmware Specification, object dictionary).
+
+One table serves the driver (sizes and signs to decode RS232 answers, a canopen object
+dictionary for the remote node) and the simulated EPOS2 (the same dictionary for its
+local node), so both sides agree on every type by construction.
+"""
+
+from dataclasses import dataclass
+
+from canopen import objectdictionary as od
+
+
+@dataclass(frozen=True, slots=True)
+class ObjectSpec:
+    index: int
+    subindex: int
+    name: str
+    data_type: int
+    access: str
+
+    @property
+    def size(self) -> int:
+        return od.ODVariable("", 0, 0).STRUCT_TYPES[self.data_type].size
+
+    @property
+    def signed(self) -> bool:
+        return self.data_type in od.SIGNED_TYPES
+
+    def encode(self, value: int) -> bytes:
+        return value.to_bytes(self.size, "little", signed=self.signed)
+
+    def decode(self, data: bytes) -> int:
+        # RS232 answers always carry four bytes; the object is the low ``size`` of them.
+        return int.from_bytes(data[: self.size], "little", signed=self.signed)
+
+
+DEVICE_TYPE = ObjectSpec(0x1000, 0, "Device type", od.UNSIGNED32, "const")
+ERROR_REGISTER = ObjectSpec(0x1001, 0, "Error register", od.UNSIGNED8, "ro")
+ERROR_HISTORY_COUNT = ObjectSpec(0x1003, 0, "Number of errors", od.UNSIGNED8, "rw")
+VENDOR_ID = ObjectSpec(0x1018, 1, "Vendor-ID", od.UNSIGNED32, "ro")
+PRODUCT_CODE = ObjectSpec(0x1018, 2, "Product code", od.UNSIGNED32, "ro")
+REVISION_NUMBER = ObjectSpec(0x1018, 3, "Revision number", od.UNSIGNED32, "ro")
+SERIAL_NUMBER = ObjectSpec(0x1018, 4, "Serial number", od.UNSIGNED32, "ro")
+VELOCITY_MODE_SETTING = ObjectSpec(0x206B, 0, "Velocity mode setting value", od.INTEGER32, "rw")
+ERROR_CODE = ObjectSpec(0x603F, 0, "Error code", od.UNSIGNED16, "ro")
+CONTROLWORD = ObjectSpec(0x6040, 0, "Controlword", od.UNSIGNED16, "rw")
+STATUSWORD = ObjectSpec(0x6041, 0, "Statusword", od.UNSIGNED16, "ro")
+MODES_OF_OPERATION = ObjectSpec(0x6060, 0, "Modes of operation", od.INTEGER8, "rw")
+MODES_OF_OPERATION_DISPLAY = ObjectSpec(0x6061, 0, "Modes of operation display", od.INTEGER8, "ro")
+POSITION_ACTUAL = ObjectSpec(0x6064, 0, "Position actual value", od.INTEGER32, "ro")
+VELOCITY_ACTUAL = ObjectSpec(0x606C, 0, "Velocity actual value", od.INTEGER32, "ro")
+TARGET_VELOCITY = ObjectSpec(0x60FF, 0, "Target velocity", od.INTEGER32, "rw")
+
+ERROR_HISTORY_DEPTH = 5  # the EPOS2 keeps the last five errors in 0x1003:01..05
+
+
+def error_history(entry: int) -> ObjectSpec:
+    """0x1003:entry, newest first; the low word is the device error code."""
+    return ObjectSpec(0x1003, entry, f"Standard error field {entry}", od.UNSIGNED32, "ro")
+
+
+DEVICE_OBJECTS = (
+    DEVICE_TYPE,
+    ERROR_REGISTER,
+    ERROR_HISTORY_COUNT,
+    *(error_history(entry) for entry in range(1, ERROR_HISTORY_DEPTH + 1)),
+    VENDOR_ID,
+    PRODUCT_CODE,
+    REVISION_NUMBER,
+    SERIAL_NUMBER,
+    VELOCITY_MODE_SETTING,
+    ERROR_CODE,
+    CONTROLWORD,
+    STATUSWORD,
+    MODES_OF_OPERATION,
+    MODES_OF_OPERATION_DISPLAY,
+    POSITION_ACTUAL,
+    VELOCITY_ACTUAL,
+    TARGET_VELOCITY,
+)
+
+RPDO_COUNT = 2
+TPDO_COUNT = 2
+PDO_INVALID = 1 << 31
+
+
+def object_dictionary() -> od.ObjectDictionary:
+    """A canopen object dictionary with the objects above and the PDO parameters."""
+    dictionary = od.ObjectDictionary()
+    records: dict[int, od.ODRecord] = {}
+    for spec in DEVICE_OBJECTS:
+        variable = _variable(spec.name, spec.index, spec.subindex, spec.data_type, spec.access)
+        if spec.index in (0x1003, 0x1018):
+            if spec.index not in records:
+                name = "Error history" if spec.index == 0x1003 else "Identity object"
+                records[spec.index] = od.ODRecord(name, spec.index)
+                dictionary.add_object(records[spec.index])
+            records[spec.index].add_member(variable)
+        else:
+            dictionary.add_object(variable)
+    identity_count = _variable("Number of entries", 0x1018, 0, od.UNSIGNED8, "const", 4)
+    records[0x1018].add_member(identity_count)
+    for number in range(RPDO_COUNT):
+        _add_pdo(dictionary, "RPDO", 0x1400 + number, 0x1600 + number, 0x200 + 0x100 * number)
+    for number in range(TPDO_COUNT):
+        _add_pdo(dictionary, "TPDO", 0x1800 + number, 0x1A00 + number, 0x180 + 0x100 * number)
+    return dictionary
+
+
+def _add_pdo(dictionary, kind, communication, mapping, cob_base) -> None:
+    record = od.ODRecord(f"{kind} communication parameter", communication)
+    record.add_member(_variable("Highest subindex", communication, 0, od.UNSIGNED8, "const", 2))
+    # Disabled until the driver maps and enables it; node ID added by the node's owner.
+    record.add_member(
+        _variable("COB-ID", communication, 1, od.UNSIGNED32, "rw", PDO_INVALID | cob_base)
+    )
+    record.add_member(_variable("Transmission type", communication, 2, od.UNSIGNED8, "rw", 255))
+    dictionary.add_object(record)
+    entries = od.ODRecord(f"{kind} mapping parameter", mapping)
+    entries.add_member(_variable("Number of mapped objects", mapping, 0, od.UNSIGNED8, "rw", 0))
+    for entry in range(1, 9):
+        entries.add_member(
+            _variable(f"Mapped object {entry}", mapping, entry, od.UNSIGNED32, "rw", 0)
+        )
+    dictionary.add_object(entries)
+
+
+def _variable(name, index, subindex, data_type, access, default=0) -> od.ODVariable:
+    variable = od.ODVariable(name, index, subindex)
+    variable.data_type = data_type
+    variable.access_type = access
+    variable.default = default
+    return variable

@@ -1,0 +1,189 @@
+"""The driver lifecycle, modelled on ros2_control's hardware components.
+
+::
+
+    unconfigured --configure--> inactive --activate--> active
+         ^                        ^   |                  |
+         |                        |   +---- read() ------+-- read(), write(command)
+         |                        +------deactivate------+
+    any state --close--> finalized
+
+``configure`` opens the link and checks the device; ``activate`` enables the actuator and
+arms the command watchdog; ``deactivate`` commands the safe value and disables it;
+``close`` releases the link (deactivating first when needed). A subclass implements the
+``_on_*`` hooks; the transitions, the lock and the watchdog live here, so every driver's
+command path is guarded the same way.
+"""
+
+import enum
+import threading
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from typing import Any, Generic, TypeVar
+
+from stewart_apc.drivers.faults import WatchdogExpired
+from stewart_apc.drivers.watchdog import CommandWatchdog
+from stewart_apc.errors import InputError
+
+StateT = TypeVar("StateT")
+CommandT = TypeVar("CommandT")
+
+
+class LifecycleState(enum.Enum):
+    UNCONFIGURED = "unconfigured"
+    INACTIVE = "inactive"
+    ACTIVE = "active"
+    FINALIZED = "finalized"
+
+
+class IllegalTransition(RuntimeError):
+    """A lifecycle call that the current state does not allow (a programming error)."""
+
+    def __init__(self, driver: str, call: str, state: LifecycleState):
+        self.driver = driver
+        self.call = call
+        self.state = state
+        super().__init__(f"{driver}: {call}() is not allowed in state {state.value!r}")
+
+
+class Driver(ABC, Generic[StateT, CommandT]):
+    """A hardware driver with a lifecycle, a lock around its I/O and a command watchdog.
+
+    ``config`` is the driver's table from the rig TOML; ``watchdog_timeout`` (s) is read
+    here, everything else by the subclass. Calls from the watchdog thread and from the
+    control loop are serialised by one lock, so a subclass writes plain sequential code.
+    """
+
+    name: str = "driver"
+
+    def __init__(self, config: Mapping[str, Any]):
+        self._state = LifecycleState.UNCONFIGURED
+        self._lock = threading.RLock()
+        timeout = config.get("watchdog_timeout", 0.1)
+        if isinstance(timeout, bool) or not isinstance(timeout, int | float) or not timeout > 0:
+            raise InputError(f"{self.name}.watchdog_timeout", timeout, "must be a positive number")
+        self._watchdog = CommandWatchdog(float(timeout), self._command_safe_value)
+
+    @property
+    def state(self) -> LifecycleState:
+        return self._state
+
+    def configure(self) -> None:
+        self._transition(
+            "configure", {LifecycleState.UNCONFIGURED}, LifecycleState.INACTIVE, self._on_configure
+        )
+
+    def activate(self) -> None:
+        def enable_and_arm() -> None:
+            self._on_activate()
+            self._watchdog.start()
+
+        self._transition(
+            "activate", {LifecycleState.INACTIVE}, LifecycleState.ACTIVE, enable_and_arm
+        )
+
+    def read(self) -> StateT:
+        with self._lock:
+            self._require("read", {LifecycleState.INACTIVE, LifecycleState.ACTIVE})
+            return self._on_read()
+
+    def write(self, command: CommandT) -> None:
+        with self._lock:
+            self._require("write", {LifecycleState.ACTIVE})
+            if self._watchdog.expired.is_set():
+                raise WatchdogExpired(
+                    f"{self.name}: no command within the watchdog timeout; the safe value was "
+                    "commanded; deactivate() and activate() to resume"
+                ) from self._watchdog.error
+            self._on_write(command)
+            self._watchdog.kick()
+
+    def deactivate(self) -> None:
+        with self._lock:
+            self._require("deactivate", {LifecycleState.ACTIVE})
+        self._disarm()
+        with self._lock:
+            try:
+                self._on_deactivate()
+            finally:
+                # Even when disabling fails the driver stops taking commands.
+                self._state = LifecycleState.INACTIVE
+
+    def close(self) -> None:
+        with self._lock:
+            self._require(
+                "close",
+                {LifecycleState.UNCONFIGURED, LifecycleState.INACTIVE, LifecycleState.ACTIVE},
+            )
+        self._disarm()
+        with self._lock:
+            try:
+                if self._state is LifecycleState.ACTIVE:
+                    self._on_deactivate()
+            finally:
+                try:
+                    if self._state is not LifecycleState.UNCONFIGURED:
+                        self._on_close()
+                finally:
+                    self._state = LifecycleState.FINALIZED
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        if self._state is not LifecycleState.FINALIZED:
+            self.close()
+
+    @abstractmethod
+    def _on_configure(self) -> None:
+        """Open the link and check the device is the configured one."""
+
+    @abstractmethod
+    def _on_activate(self) -> None:
+        """Enable the actuator so that commands move it."""
+
+    @abstractmethod
+    def _on_read(self) -> StateT:
+        """Return the current actuator state, raising a DriverFault on a device fault."""
+
+    @abstractmethod
+    def _on_write(self, command: CommandT) -> None:
+        """Send one command."""
+
+    @abstractmethod
+    def _safe_command(self) -> CommandT:
+        """The command the watchdog sends when commands stop (zero velocity, say)."""
+
+    @abstractmethod
+    def _on_deactivate(self) -> None:
+        """Bring the actuator to rest and disable it."""
+
+    @abstractmethod
+    def _on_close(self) -> None:
+        """Release the link."""
+
+    def _command_safe_value(self) -> None:
+        with self._lock:
+            if self._state is LifecycleState.ACTIVE:
+                self._on_write(self._safe_command())
+
+    def _disarm(self) -> None:
+        # Outside the lock: a watchdog thread that is expiring right now needs the lock to
+        # send its safe command before it can be joined.
+        self._watchdog.stop()
+
+    def _require(self, call: str, allowed: set[LifecycleState]) -> None:
+        if self._state not in allowed:
+            raise IllegalTransition(self.name, call, self._state)
+
+    def _transition(
+        self,
+        call: str,
+        allowed: set[LifecycleState],
+        target: LifecycleState,
+        hook: Callable[[], None],
+    ) -> None:
+        with self._lock:
+            self._require(call, allowed)
+            hook()
+            self._state = target

@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
 
 from stewart_apc.efficiency import LOW_EFFICIENCY, EfficiencySweep
 
@@ -93,6 +94,43 @@ def plot_optimisation(run, path: str | Path, safe_edge: float | None = None) -> 
         fontsize=10,
     )
     ax_p.grid(alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_force_tracking(run, path: str | Path) -> Path:
+    """Fig. 12: desired and achieved redundant preload over the second cycle, and the
+    tracking error with the error it puts on legs 1-6."""
+    w = run.in_window
+    t = run.t[w]
+    fig, (ax_f, ax_e) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ax_f.plot(t, run.f_7d[w], color="k", lw=1.4, label="desired $f_{7d}$")
+    ax_f.plot(t, run.f_7[w], color="#d95f02", lw=1.2, ls="--", label="achieved $f_7$")
+    ax_f.set_ylabel("preload (N)")
+    ax_f.set_title(f"(a) redundant-leg force tracking, {run.case} ({run.strategy})", fontsize=10)
+    ax_f.legend(fontsize=8)
+    ax_f.grid(alpha=0.3)
+    ax_e.plot(t, run.error[w], color="#d95f02", lw=1.2, label="preload error")
+    ax_e.plot(
+        t,
+        np.abs(run.leg_error[w]).max(axis=1),
+        color="#7570b3",
+        lw=1,
+        label="largest error on legs 1-6",
+    )
+    s = run.summary()
+    ax_e.set_title(
+        f"(b) max error {s['max_error_N']:.1f} N, on legs 1-6 {s['max_leg_error_N']:.1f} N",
+        fontsize=10,
+    )
+    ax_e.set_xlabel("time (s)")
+    ax_e.set_ylabel("error (N)")
+    ax_e.legend(fontsize=8)
+    ax_e.grid(alpha=0.3)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

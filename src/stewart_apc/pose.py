@@ -52,8 +52,9 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
 
 
-_NEXT = [1, 2, 0]
-_PREV = [2, 0, 1]
+# Index arrays, not lists: numpy takes a faster path for them.
+_NEXT = np.array([1, 2, 0])
+_PREV = np.array([2, 0, 1])
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ from stewart_apc.dynamics import MODELS
 from stewart_apc.preload import load_strategy
 from stewart_apc.trajectories import OPTIMISATION_CASES, case_named
 
-SIMULATIONS = ["optimisation"]
+SIMULATIONS = ["optimisation", "force-control"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -36,6 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     inner = p.add_subparsers(dest="simulation", metavar="SIMULATION", required=True)
     register_optimisation(inner)
+    register_force_control(inner)
 
 
 def add_strategy_arguments(p: argparse.ArgumentParser, default: str = "interval") -> None:
@@ -151,3 +152,48 @@ def summary_table(title: str, summary: dict) -> Table:
     for key, value in summary.items():
         t.add_row(key, str(value))
     return t
+
+
+def register_force_control(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "force-control",
+        help="Section 4.3: the redundant leg tracks the optimiser's preload (Fig. 12)",
+        description="Runs the optimisation case, then the redundant leg's three-mass plant "
+        "(Eqs. 19-21, Table 5) under its inner PID loop and the Eq. 22 force controller "
+        "tracks the preload trajectory while the platform moves the leg. Figures are taken "
+        "over the case's second cycle, as in Fig. 12.",
+        epilog=example_epilog(
+            "stewart-apc simulate force-control --platform paper-upper --case shear-x --json",
+            "stewart-apc simulate force-control --case shear-x --plot fig12.png",
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_platform_argument(p)
+    p.add_argument(
+        "--case",
+        default="shear-x",
+        choices=list(OPTIMISATION_CASES),
+        help="load case whose preload is tracked (default shear-x)",
+    )
+    add_strategy_arguments(p, default="incremental")
+    p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 12")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run_force_control)
+
+
+def run_force_control(args: argparse.Namespace) -> int:
+    from stewart_apc.sim.force_tracking import simulate_force_tracking
+
+    platform = platform_from_args(args)
+    case = case_named(args.case, OPTIMISATION_CASES)
+    run = simulate_force_tracking(platform, case, strategy_from_args(args))
+    if args.plot:
+        from stewart_apc.plots import plot_force_tracking
+
+        plot_force_tracking(run, args.plot)
+    summary = run.summary()
+    if args.json:
+        print_json(summary)
+    else:
+        Console().print(summary_table(f"force control on {platform.name}", summary))
+    return 0

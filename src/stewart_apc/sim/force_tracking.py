@@ -1,0 +1,99 @@
+r"""Section 4.3, Fig. 12: the redundant leg tracks the optimiser's preload trajectory.
+
+The optimisation simulation (Section 4.2) gives the desired preload :math:`f_{7d}(t)` at
+100 Hz; the redundant leg's plant (Eqs. 19-21) under the inner PID loop and the Eq. 22 force
+controller has to follow it while the platform moves the leg's MSD piston by
+:math:`x_s(t)`, the leg's length change (the platform is taken to track its trajectory, as
+in the paper). The tracking error loads legs 1-6 through the preload ratios:
+:math:`\Delta f_i = b_i (f_7 - f_{7d})`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from stewart_apc.description import Platform
+from stewart_apc.efficiency import preload_ratios
+from stewart_apc.force_control import RedundantLegLoop
+from stewart_apc.kinematics import leg_geometry, leg_motion
+from stewart_apc.preload import Strategy
+from stewart_apc.redundant_leg import TABLE_5, RedundantLegParams
+from stewart_apc.sim.optimisation import OptimisationRun, simulate_optimisation
+from stewart_apc.trajectories import LoadCase, platform_trajectory
+
+
+@dataclass(frozen=True)
+class ForceTrackingRun:
+    """``t`` (N,), desired and achieved preload ``f_7d``, ``f_7`` (N,), the induced error
+    on legs 1-6 ``leg_error`` (N, 6). ``window`` is the span the figures are taken over:
+    the second cycle of the load case, past the start-up ramp, as Fig. 12 shows it."""
+
+    case: str
+    strategy: str
+    t: np.ndarray
+    f_7d: np.ndarray
+    f_7: np.ndarray
+    leg_error: np.ndarray
+    window: tuple[float, float]
+
+    @property
+    def error(self) -> np.ndarray:
+        return self.f_7 - self.f_7d
+
+    @property
+    def in_window(self) -> np.ndarray:
+        return (self.t >= self.window[0]) & (self.t <= self.window[1])
+
+    def summary(self) -> dict:
+        w = self.in_window
+        e = self.error[w]
+        return {
+            "max_error_N": round(float(np.abs(e).max()), 3),
+            "rms_error_N": round(float(np.sqrt(np.mean(e**2))), 3),
+            "max_leg_error_N": round(float(np.abs(self.leg_error[w]).max()), 3),
+            "window_s": [round(self.window[0], 3), round(self.window[1], 3)],
+            "max_error_whole_run_N": round(float(np.abs(self.error).max()), 3),
+        }
+
+
+def leg_parameters(platform: Platform, params: RedundantLegParams = TABLE_5) -> RedundantLegParams:
+    """``params`` with gravity along the platform's redundant leg at home (``g . s_7``)."""
+    s7 = leg_geometry(platform, platform.home).units[0, 6]
+    return replace(params, gravity_along_leg=float(platform.gravity @ s7))
+
+
+def simulate_force_tracking(
+    platform: Platform,
+    case: LoadCase,
+    strategy: Strategy,
+    params: RedundantLegParams | None = None,
+    optimisation: OptimisationRun | None = None,
+) -> ForceTrackingRun:
+    """Track the preload of ``case``'s optimisation run with the redundant-leg loop."""
+    run = optimisation or simulate_optimisation(platform, case, strategy)
+    params = params or leg_parameters(platform)
+    tick = float(run.t[1] - run.t[0])
+    pose, twist, accel = platform_trajectory(platform, case, run.t)
+    geo = leg_geometry(platform, pose)
+    mot = leg_motion(geo, twist, accel)
+    x_s = geo.lengths[:, 6] - geo.lengths[0, 6]
+    v_s, a_s = mot.rates[:, 6], mot.accelerations[:, 6]
+    f_7d = run.preload[:, 0]
+    loop = RedundantLegLoop(params, tick=tick, initial_preload=float(f_7d[0]))
+    f_7 = np.empty_like(f_7d)
+    measured = float(f_7d[0])
+    for k in range(len(f_7d)):
+        # The load stud's reading at the start of the tick closes the force loop.
+        measured = f_7[k] = loop.step(f_7d[k], x_s[k], x_s[k], v_s[k], a_s[k], measured)
+    B = preload_ratios(platform, pose)[:, :, 0]
+    return ForceTrackingRun(
+        case=case.name,
+        strategy=run.strategy,
+        t=run.t,
+        f_7d=f_7d,
+        f_7=f_7,
+        leg_error=B * (f_7 - f_7d)[:, None],
+        window=(1.0 / case.frequency, min(2.0, case.cycles) / case.frequency),
+    )

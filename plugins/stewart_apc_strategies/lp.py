@@ -1,0 +1,174 @@
+r"""Linear objectives under the constraints of Eqs. 17-18, solved by HiGHS (highspy).
+
+In the scaled preload :math:`x = f_r / f_{max}`, per sign pattern :math:`\sigma`, subject to
+:math:`\ell \le \sigma (a + B x) \le u` and the redundant box:
+
+- ``objective="total"``: :math:`\min \sum_i \sigma f_i + \sum_j |f_{r,j}|`, the sum of all
+  force magnitudes (with :math:`s_j \ge \pm x_j` standing in for :math:`|x_j|`);
+- ``objective="minmax"``: :math:`\min t` with :math:`\sigma f_i \le t`, the largest leg force.
+
+As in the QP, ``|f_r| >= r_min`` with both signs allowed is handled by solving on the hull
+and splitting into sign boxes only when the answer falls in the gap, and an empty safe set
+gives the preload of least maximum violation, :math:`\ell - t \le \sigma f_i \le u + t`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+import highspy
+import numpy as np
+
+from stewart_apc.errors import InputError
+from stewart_apc.preload import (
+    PreloadProblem,
+    PreloadSolution,
+    Status,
+    Strategy,
+    inside_redundant_range,
+    redundant_boxes,
+    redundant_hull,
+    safe_zone_rows,
+)
+
+OBJECTIVES = ("total", "minmax")
+_GAP_TOL = 1e-9
+
+
+class LpStrategy(Strategy):
+    """Least total force or least largest force, as LPs through ``highspy.Highs``."""
+
+    name = "lp"
+    summary = "linear objective (total or largest force) through HiGHS, any m"
+
+    def __init__(self, objective: str = "total"):
+        if objective not in OBJECTIVES:
+            raise InputError("objective", objective, f"must be one of {', '.join(OBJECTIVES)}")
+        self.objective = objective
+        self._highs = _quiet_highs()
+
+    def solve(self, problem: PreloadProblem) -> PreloadSolution:
+        started = time.perf_counter()
+        scale = problem.limits.max_force
+        window = problem.uses_step_limit(self.step_limit_default)
+        best = self._minimise(problem, window)
+        extras = {"objective": self.objective}
+        if best is not None:
+            return problem.solution(best * scale, Status.OPTIMAL, self.name, started, extras)
+        feasible = window and self._minimise(problem, False) is not None
+        x = self._least_violation(problem, window)
+        status = Status.DANGER if feasible else Status.INFEASIBLE
+        return problem.solution(x * scale, status, self.name, started, extras)
+
+    def _minimise(self, problem: PreloadProblem, window: bool) -> np.ndarray | None:
+        scale = problem.limits.max_force
+        hull = redundant_hull(problem, window)
+        if hull is None:
+            return None
+        best, best_value = None, math.inf
+        for sigma in problem.patterns:
+            x, value = self._pattern(problem, sigma, hull[0] / scale, hull[1] / scale)
+            if x is not None and not inside_redundant_range(x * scale, problem, _GAP_TOL * scale):
+                split = [
+                    self._pattern(problem, sigma, lb / scale, ub / scale)
+                    for lb, ub in redundant_boxes(problem, window)
+                ]
+                x, value = min(split, key=lambda r: r[1], default=(None, math.inf))
+            if x is not None and value < best_value:
+                best, best_value = x, value
+        return best
+
+    def _pattern(
+        self, problem: PreloadProblem, sigma: float, lb: np.ndarray, ub: np.ndarray
+    ) -> tuple[np.ndarray | None, float]:
+        """The LP for one pattern and box: the scaled preload and the objective value."""
+        scale = problem.limits.max_force
+        m = problem.m
+        G, h = safe_zone_rows(problem, sigma, scale)
+        sB, sa = sigma * problem.B, sigma * problem.a / scale
+        if self.objective == "total":
+            cost = np.concatenate([sB.sum(axis=0), np.ones(m)])
+            lower = np.concatenate([lb, np.zeros(m)])
+            upper = np.concatenate([ub, np.full(m, np.inf)])
+            eye = np.eye(m)
+            rows = np.block([[G, np.zeros((len(G), m))], [eye, -eye], [-eye, -eye]])
+            rhs = np.concatenate([h, np.zeros(2 * m)])
+            offset = float(sa.sum())
+        else:
+            cost = np.append(np.zeros(m), 1.0)
+            lower, upper = np.append(lb, -np.inf), np.append(ub, np.inf)
+            rows = np.block([[G, np.zeros((len(G), 1))], [sB, -np.ones((6, 1))]])
+            rhs = np.concatenate([h, -sa])
+            offset = 0.0
+        z = self._run(cost, lower, upper, rows, rhs)
+        if z is None:
+            return None, math.inf
+        return z[:m], float(cost @ z) + offset
+
+    def _least_violation(self, problem: PreloadProblem, window: bool) -> np.ndarray:
+        scale = problem.limits.max_force
+        m = problem.m
+        boxes = redundant_boxes(problem, window) or redundant_boxes(problem, False)
+        cost = np.append(np.zeros(m), 1.0)
+        best, best_t = None, math.inf
+        for sigma in problem.patterns:
+            G, h = safe_zone_rows(problem, sigma, scale)
+            rows = np.hstack([G, -np.ones((len(G), 1))])
+            for lb, ub in boxes:
+                z = self._run(
+                    cost, np.append(lb / scale, -np.inf), np.append(ub / scale, np.inf), rows, h
+                )
+                if z is not None and z[-1] < best_t:
+                    best, best_t = z[:m], z[-1]
+        if best is None:
+            lb, ub = boxes[0]
+            best = np.clip(problem.start, lb, ub) / scale
+        return best
+
+    def _run(
+        self,
+        cost: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        rows: np.ndarray,
+        rhs: np.ndarray,
+    ) -> np.ndarray | None:
+        """``min cost . z`` s.t. ``rows z <= rhs``, ``lower <= z <= upper``; None if infeasible."""
+        h = self._highs
+        h.clearModel()
+        inf = h.inf
+        n = len(cost)
+        h.addCols(n, cost, np.maximum(lower, -inf), np.minimum(upper, inf), 0, [], [], [])
+        nz = rows != 0.0
+        h.addRows(
+            len(rows),
+            np.full(len(rows), -inf),
+            rhs,
+            int(nz.sum()),
+            np.concatenate([[0], np.cumsum(nz.sum(axis=1))[:-1]]).astype(np.int32),
+            np.nonzero(nz)[1].astype(np.int32),
+            rows[nz],
+        )
+        h.run()
+        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            return None
+        return np.array(h.getSolution().col_value)
+
+
+def _quiet_highs() -> highspy.Highs:
+    """A silent solver. HiGHS prints a banner on file descriptor 1 from its constructor,
+    before any option can be set, which would corrupt machine-readable output."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            highs = highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    highs.setOptionValue("output_flag", False)
+    return highs

@@ -1,0 +1,190 @@
+r"""Eqs. 16-18 as a quadratic program through qpsolvers, for any number of redundant legs.
+
+In the scaled preload :math:`x = f_r / f_{max}` (forces of order one keep every backend's
+tolerances meaningful), per sign pattern :math:`\sigma` (Eq. 17):
+
+.. math::
+
+    \min_x \; x^\top (B^\top B + I + w I) x + 2 (B^\top a - w p)^\top x
+    \quad \text{s.t.} \quad
+    \ell \le \sigma (a + B x) \le u, \quad x \in \text{box},
+
+with :math:`a, p, \ell, u` scaled alike, :math:`w` the smoothing weight on
+:math:`\|f_r - f_r(k-1)\|^2` and the box the redundant range (and the step window when the
+step limit is on). ``|f_r| >= r_min`` with both signs allowed is not convex: the QP is solved
+on the hull first, and split into the :math:`2^m` sign boxes only when its answer falls in the
+gap. With ``sign="auto"`` both patterns are solved, cheaper first, and the second is skipped
+when a closed-form lower bound (the cost minimised over the sum of its six constraints, a
+half-space) already exceeds the first's optimum.
+
+With no safe preload, the least violating one minimises the largest violation :math:`t`:
+:math:`\ell - t \le \sigma (a + B x) \le u + t`, an LP solved by the same backend.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+
+import numpy as np
+import qpsolvers
+import scipy.sparse as sp
+
+from stewart_apc.errors import InputError
+from stewart_apc.preload import (
+    PreloadProblem,
+    PreloadSolution,
+    Status,
+    Strategy,
+    inside_redundant_range,
+    redundant_boxes,
+    redundant_hull,
+    safe_zone_rows,
+)
+
+# Scaled units: 1e-9 of max_force is micro-newtons, far below any force of interest.
+_GAP_TOL = 1e-9
+
+
+class QpStrategy(Strategy):
+    """Eqs. 16-18 through ``qpsolvers.solve_problem`` (default backend Clarabel)."""
+
+    name = "qp"
+    summary = "Eqs. 16-18 as a QP through qpsolvers (Clarabel by default), any m"
+
+    def __init__(self, solver: str = "clarabel", smoothing: float = 0.0):
+        if solver not in qpsolvers.available_solvers:
+            raise InputError(
+                "solver",
+                solver,
+                f"not an installed qpsolvers backend; installed: "
+                f"{', '.join(qpsolvers.available_solvers)}",
+            )
+        smoothing = float(smoothing)
+        if not math.isfinite(smoothing) or smoothing < 0:
+            raise InputError("smoothing", smoothing, "must be a finite number >= 0")
+        self.solver = solver
+        self.smoothing = smoothing
+        self._sparse = solver in qpsolvers.sparse_solvers
+        self._patterns: dict[tuple[int, int], sp.csc_matrix] = {}
+
+    def solve(self, problem: PreloadProblem) -> PreloadSolution:
+        started = time.perf_counter()
+        scale = problem.limits.max_force
+        m = problem.m
+        B = problem.B
+        H = B.T @ B + (1.0 + self.smoothing) * np.eye(m)
+        q = B.T @ problem.a / scale - self.smoothing * problem.start / scale
+        window = problem.uses_step_limit(self.step_limit_default)
+        best = self._minimise(problem, H, q, window)
+        if best is not None:
+            return problem.solution(best * scale, Status.OPTIMAL, self.name, started)
+        feasible = window and self._minimise(problem, H, q, False) is not None
+        x = self._least_violation(problem, window)
+        status = Status.DANGER if feasible else Status.INFEASIBLE
+        return problem.solution(x * scale, status, self.name, started)
+
+    def _minimise(
+        self, problem: PreloadProblem, H: np.ndarray, q: np.ndarray, window: bool
+    ) -> np.ndarray | None:
+        """The optimum over the allowed patterns, or ``None`` if no preload is safe."""
+        scale = problem.limits.max_force
+        hull = redundant_hull(problem, window)
+        if hull is None:
+            return None
+        lb, ub = hull[0] / scale, hull[1] / scale
+        H_inv = np.linalg.inv(H)
+        rows = {sigma: safe_zone_rows(problem, sigma, scale) for sigma in problem.patterns}
+        bounds = {sigma: _lower_bound(H_inv, q, *rows[sigma]) for sigma in rows}
+        boxes: list | None = None
+        best, best_cost = None, math.inf
+        for sigma in sorted(bounds, key=bounds.get):
+            if bounds[sigma] >= best_cost:
+                continue
+            G, h = rows[sigma]
+            x = self._qp(H, q, G, h, lb, ub)
+            if x is not None and not inside_redundant_range(x * scale, problem, _GAP_TOL * scale):
+                boxes = boxes or redundant_boxes(problem, window)
+                found = [self._qp(H, q, G, h, bl / scale, bu / scale) for bl, bu in boxes]
+                found = [s for s in found if s is not None]
+                x = min(found, key=lambda s: _cost(H, q, s)) if found else None
+            if x is not None and _cost(H, q, x) < best_cost:
+                best, best_cost = x, _cost(H, q, x)
+        return best
+
+    def _qp(self, H, q, G, h, lb, ub) -> np.ndarray | None:
+        # Bounds go in as rows: qpsolvers' own box stacking costs more than the solve.
+        m = len(q)
+        G = np.vstack([G, np.eye(m), -np.eye(m)])
+        h = np.concatenate([h, ub, -lb])
+        return self._run(qpsolvers.Problem(self._matrix(2.0 * H), 2.0 * q, self._matrix(G), h))
+
+    def _least_violation(self, problem: PreloadProblem, window: bool) -> np.ndarray:
+        """Minimise the largest violation ``t`` over the patterns and sign boxes (an LP)."""
+        scale = problem.limits.max_force
+        boxes = redundant_boxes(problem, window) or redundant_boxes(problem, False)
+        m = problem.m
+        best, best_t = None, math.inf
+        for sigma in problem.patterns:
+            G, h = safe_zone_rows(problem, sigma, scale)
+            G = np.hstack([G, -np.ones((len(G), 1))])
+            for lb, ub in boxes:
+                Gb = np.vstack(
+                    [
+                        G,
+                        np.hstack([np.eye(m), np.zeros((m, 1))]),
+                        np.hstack([-np.eye(m), np.zeros((m, 1))]),
+                    ]
+                )
+                hb = np.concatenate([h, ub / scale, -lb / scale])
+                c = np.zeros(m + 1)
+                c[-1] = 1.0
+                P = np.zeros((m + 1, m + 1))
+                x = self._run(qpsolvers.Problem(self._matrix(P), c, self._matrix(Gb), hb))
+                if x is not None and x[-1] < best_t:
+                    best, best_t = x[:m], x[-1]
+        if best is None:
+            lb, ub = boxes[0]
+            best = np.clip(problem.start, lb, ub) / scale
+        return best
+
+    def _run(self, qp: qpsolvers.Problem) -> np.ndarray | None:
+        # Backends warn on infeasible problems; infeasibility is an expected answer here.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            solution = qpsolvers.solve_problem(qp, solver=self.solver)
+        return np.asarray(solution.x, dtype=float) if solution.found else None
+
+    def _matrix(self, M: np.ndarray):
+        """``M`` as the backend wants it. The dense pattern of a shape is built once: scipy's
+        constructor checks cost more than the QP solve itself."""
+        if not self._sparse:
+            return M
+        template = self._patterns.get(M.shape)
+        if template is None:
+            template = self._patterns[M.shape] = sp.csc_matrix(np.ones(M.shape))
+        template.data[:] = M.ravel(order="F")
+        return template
+
+
+def _cost(H: np.ndarray, q: np.ndarray, x: np.ndarray) -> float:
+    return float(x @ H @ x + 2.0 * q @ x)
+
+
+def _lower_bound(H_inv: np.ndarray, q: np.ndarray, G: np.ndarray, h: np.ndarray) -> float:
+    r"""A lower bound on the scaled cost :math:`x^\top H x + 2 q^\top x` subject to
+    :math:`G x \le h`: the largest of its minima over each half-space
+    :math:`g_k^\top x \le h_k` alone, :math:`g_0 + (g_k^\top x_0 - h_k)^2 /
+    g_k^\top H^{-1} g_k` for a row that the unconstrained minimiser :math:`x_0` violates."""
+    x0 = -H_inv @ q
+    g0 = float(q @ x0)
+    gaps = G @ x0 - h
+    violated = gaps > 0.0
+    if not violated.any():
+        return g0
+    Gv = G[violated]
+    curvature = ((Gv @ H_inv) * Gv).sum(axis=1)
+    if (curvature <= 0.0).any():
+        return math.inf
+    return g0 + float((gaps[violated] ** 2 / curvature).max())

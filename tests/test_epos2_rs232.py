@@ -1,9 +1,14 @@
 """EPOS2 RS232: CRC, framing and the driver against a simulated EPOS2 on a pty."""
 
+import contextlib
+import os
+import tty
+
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from stewart_apc_drivers.epos2.crc import crc_ccitt_words, frame_crc
+from stewart_apc_drivers.epos2.dictionary import VELOCITY_MODE_SETTING
 from stewart_apc_drivers.epos2.frame import (
     MAX_WORDS,
     Frame,
@@ -13,8 +18,30 @@ from stewart_apc_drivers.epos2.frame import (
     read_object_request,
     write_object_request,
 )
+from stewart_apc_drivers.epos2.rs232 import Rs232Link
+from stewart_apc_drivers.epos2.sim import (
+    OPERATION_ENABLED,
+    READY_TO_SWITCH_ON,
+    Rs232Peer,
+    SimulatedEpos2,
+)
 
-from stewart_apc.drivers import ChecksumError, DriverFault, ObjectAccessError, ProtocolError
+from stewart_apc.drivers import (
+    ChecksumError,
+    CommunicationTimeout,
+    ConnectionLost,
+    DeviceFault,
+    DriveDisabled,
+    DriverFault,
+    FrameRejected,
+    IdentityMismatch,
+    LifecycleState,
+    ObjectAccessError,
+    ProtocolError,
+    VelocityCommand,
+    WatchdogExpired,
+    load_driver,
+)
 
 
 def calc_field_crc(words):
@@ -141,3 +168,203 @@ def test_answer_data_follows_the_error_code():
 def test_frame_rejects_data_that_is_not_whole_words_within_the_length_byte(data):
     with pytest.raises(ProtocolError):
         Frame(0x10, data)
+
+
+# --- the driver against a simulated EPOS2 on a pty -------------------------------------
+
+LEAD = 0.005  # m of leg travel per motor revolution
+COUNTS = 2000  # quadrature counts per motor revolution
+WAIT = 20.0  # s; generous bound for anything awaited on a loaded machine
+
+
+class ManualClock:
+    """Simulated time that moves only when a test says so: plant motion without sleeps."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+@pytest.fixture
+def clock():
+    return ManualClock()
+
+
+@pytest.fixture
+def device(clock):
+    return SimulatedEpos2(screw_lead=LEAD, encoder_counts=COUNTS, clock=clock)
+
+
+@pytest.fixture
+def peer(device):
+    peer = Rs232Peer(device)
+    yield peer
+    peer.close()
+
+
+def make_driver(peer, **overrides):
+    config = {
+        "port": peer.port,
+        "screw_lead": LEAD,
+        "encoder_counts": COUNTS,
+        "max_velocity": 0.1,
+        "timeout": 0.5,
+        "retries": 2,
+        # Long enough never to trip by accident on a loaded machine.
+        "watchdog_timeout": 30.0,
+    }
+    config.update(overrides)
+    return load_driver("epos2_rs232", config)
+
+
+@pytest.fixture
+def active(peer):
+    driver = make_driver(peer)
+    driver.configure()
+    driver.activate()
+    yield driver
+    if driver.state is not LifecycleState.FINALIZED:
+        # Tests that break the link leave a driver that cannot disable the drive.
+        with contextlib.suppress(DriverFault):
+            driver.close()
+
+
+@pytest.mark.timeout(60)
+def test_activate_walks_cia402_to_operation_enabled_in_velocity_mode(active, device):
+    assert device.controlwords == [0x06, 0x07, 0x0F]
+    assert device.state_word == OPERATION_ENABLED
+    assert device.value(0x6061, 0) == -2
+    assert active.read().state == "operation enabled"
+
+
+@pytest.mark.timeout(60)
+def test_full_lifecycle_moves_the_leg_and_leaves_it_disabled(peer, device, clock):
+    driver = make_driver(peer)
+    driver.configure()
+    start = driver.read().position
+    driver.activate()
+    driver.write(VelocityCommand(0.012))
+    assert device.wait_for_setpoint(lambda rpm: rpm == round(0.012 / LEAD * 60), WAIT)
+    assert device.setpoints[-1] == 144
+    clock.now += 0.5
+    state = driver.read()
+    assert state.velocity == pytest.approx(0.012)
+    assert state.position == pytest.approx(start + 0.006)
+    driver.deactivate()
+    assert device.setpoints[-1] == 0
+    assert device.state_word == READY_TO_SWITCH_ON
+    driver.close()
+    assert driver.state is LifecycleState.FINALIZED
+
+
+@pytest.mark.timeout(60)
+def test_watchdog_sends_zero_velocity_when_writes_stop(peer, device):
+    driver = make_driver(peer, watchdog_timeout=0.2)
+    driver.configure()
+    driver.activate()
+    driver.write(VelocityCommand(0.02))
+    assert device.wait_for_setpoint(lambda rpm: rpm == 0, WAIT)
+    with pytest.raises(WatchdogExpired):
+        driver.write(VelocityCommand(0.02))
+    driver.close()
+
+
+@pytest.mark.timeout(60)
+def test_one_corrupted_answer_is_retried(active, device):
+    device.corrupt_answers = 1
+    assert active.read().state == "operation enabled"
+
+
+@pytest.mark.timeout(60)
+def test_persistently_corrupted_answers_end_in_checksum_error(active, device):
+    device.corrupt_answers = 1000
+    with pytest.raises(ChecksumError):
+        active.read()
+
+
+@pytest.mark.timeout(60)
+def test_f_answers_end_in_frame_rejected(active, device):
+    device.reject_requests = 1000
+    with pytest.raises(FrameRejected, match="'F'"):
+        active.write(VelocityCommand(0.01))
+
+
+@pytest.mark.timeout(60)
+def test_silence_ends_in_communication_timeout(peer, device):
+    driver = make_driver(peer, timeout=0.1, retries=1)
+    device.silent = True
+    with pytest.raises(CommunicationTimeout):
+        driver.configure()
+    assert driver.state is LifecycleState.UNCONFIGURED
+
+
+@pytest.mark.timeout(60)
+def test_drive_fault_is_decoded_and_cleared_by_the_reset_edge(active, device):
+    device.trip(0x2310, error_register=0x03)
+    with pytest.raises(DeviceFault, match="overcurrent") as caught:
+        active.read()
+    assert caught.value.code == 0x2310
+    assert caught.value.error_register == 0x03
+    assert caught.value.history == (0x2310,)
+    active.deactivate()
+    active.clear_fault()
+    assert device.controlwords[-2:] == [0x00, 0x80]
+    active.activate()
+    assert active.read().state == "operation enabled"
+
+
+@pytest.mark.timeout(60)
+def test_quick_stop_makes_the_next_read_report_the_drive_disabled(active, device):
+    active.quick_stop()
+    with pytest.raises(DriveDisabled, match="quick stop active"):
+        active.read()
+
+
+@pytest.mark.timeout(60)
+def test_disconnection_ends_in_connection_lost(active, peer):
+    peer.disconnect()
+    with pytest.raises(ConnectionLost):
+        active.read()
+
+
+@pytest.mark.timeout(60)
+def test_wrong_vendor_is_an_identity_mismatch(device):
+    stranger = SimulatedEpos2(screw_lead=LEAD, encoder_counts=COUNTS, vendor_id=0x0000_1234)
+    peer = Rs232Peer(stranger)
+    try:
+        driver = make_driver(peer)
+        with pytest.raises(IdentityMismatch, match="vendor ID"):
+            driver.configure()
+        assert driver.state is LifecycleState.UNCONFIGURED
+    finally:
+        peer.close()
+
+
+@pytest.mark.timeout(60)
+def test_missing_object_is_an_object_access_error_with_the_abort_decoded(peer):
+    link = Rs232Link(peer.port, 115200, 1, 0.5, 0, VELOCITY_MODE_SETTING)
+    try:
+        with pytest.raises(ObjectAccessError, match="object does not exist") as caught:
+            link.upload(0x5FFF, 0)
+        assert caught.value.code == 0x06020000
+    finally:
+        link.close()
+
+
+@pytest.mark.timeout(120)
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.binary(min_size=1, max_size=64))
+def test_random_bytes_from_the_port_end_in_a_typed_error(garbage):
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    link = Rs232Link(os.ttyname(slave), 115200, 1, 0.05, 0, VELOCITY_MODE_SETTING)
+    try:
+        os.write(master, garbage)
+        with pytest.raises(DriverFault):
+            link.upload(0x6041, 0)
+    finally:
+        link.close()
+        os.close(master)
+        os.close(slave)

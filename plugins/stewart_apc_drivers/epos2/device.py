@@ -157,8 +157,14 @@ class Epos2Device:
         self._wait_for(Cia402State.OPERATION_ENABLED)
 
     def disable(self) -> None:
-        """Zero the set point, then shut down (power stage off, ready to switch on)."""
+        """Zero the set point, then shut down (power stage off, ready to switch on).
+
+        A drive in fault has its power stage off already; it stays in fault until
+        :meth:`reset_fault`, so there is nothing more to do.
+        """
         self.link.send_target(0)
+        if self.state() in (Cia402State.FAULT, Cia402State.FAULT_REACTION_ACTIVE):
+            return
         self.write(CONTROLWORD, SHUTDOWN)
         self._wait_for(Cia402State.READY_TO_SWITCH_ON)
 

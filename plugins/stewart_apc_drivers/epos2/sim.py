@@ -93,7 +93,8 @@ class SimulatedEpos2:
 
     Fault injection, read by the peers: ``silent`` (drop every request),
     ``reject_requests`` (answer 'F' to that many OpCodes), ``corrupt_answers`` (send that
-    many answers with a bad CRC), and :meth:`trip` for a drive fault.
+    many answers with a bad CRC), and :meth:`trip` for a drive fault. ``setpoints`` and
+    ``controlwords`` log what the drive was told, in order, for tests to check.
     """
 
     def __init__(
@@ -117,6 +118,7 @@ class SimulatedEpos2:
         self._last = clock()
         self._changed = threading.Condition()
         self.setpoints: list[int] = []
+        self.controlwords: list[int] = []
         self._values = {(spec.index, spec.subindex): 0 for spec in DEVICE_OBJECTS}
         self._values[key(DEVICE_TYPE)] = 0x00020192  # CiA 402, servo drive
         self._values[key(VENDOR_ID)] = vendor_id
@@ -179,11 +181,10 @@ class SimulatedEpos2:
             self._changed.notify_all()
 
     def wait_for_setpoint(self, predicate: Callable[[int], bool], timeout: float) -> bool:
-        """Wait until a set point satisfying ``predicate`` arrives after this call."""
+        """Wait until the latest set point satisfies ``predicate``; False on timeout."""
         with self._changed:
-            seen = len(self.setpoints)
             return self._changed.wait_for(
-                lambda: any(predicate(value) for value in self.setpoints[seen:]), timeout
+                lambda: bool(self.setpoints) and predicate(self.setpoints[-1]), timeout
             )
 
     @property
@@ -197,6 +198,7 @@ class SimulatedEpos2:
 
     def _control(self, word: int) -> None:
         """CiA 402 transitions driven by the controlword."""
+        self.controlwords.append(word)
         status = self._values[key(STATUSWORD)]
         rising_reset = word & 0x80 and not self._last_controlword & 0x80
         self._last_controlword = word

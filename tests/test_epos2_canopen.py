@@ -1,0 +1,197 @@
+"""EPOS2 over CANopen: the driver against a simulated EPOS2 node on python-can's virtual bus."""
+
+import contextlib
+import uuid
+
+import pytest
+from stewart_apc_drivers.epos2.can import CanopenLink
+from stewart_apc_drivers.epos2.dictionary import TARGET_VELOCITY
+from stewart_apc_drivers.epos2.sim import (
+    OPERATION_ENABLED,
+    READY_TO_SWITCH_ON,
+    CanopenPeer,
+    SimulatedEpos2,
+)
+
+from stewart_apc.drivers import (
+    CommunicationTimeout,
+    DeviceFault,
+    DriverFault,
+    IdentityMismatch,
+    LifecycleState,
+    ObjectAccessError,
+    VelocityCommand,
+    WatchdogExpired,
+    load_driver,
+)
+
+LEAD = 0.005
+COUNTS = 2000
+WAIT = 20.0
+NODE = 3
+
+
+@pytest.fixture
+def channel():
+    return f"epos2-{uuid.uuid4().hex}"
+
+
+class ManualClock:
+    """Simulated time that moves only when a test says so: plant motion without sleeps."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+@pytest.fixture
+def clock():
+    return ManualClock()
+
+
+@pytest.fixture
+def device(clock):
+    return SimulatedEpos2(screw_lead=LEAD, encoder_counts=COUNTS, node_id=NODE, clock=clock)
+
+
+@pytest.fixture
+def peer(device, channel):
+    peer = CanopenPeer(device, channel)
+    yield peer
+    peer.close()
+
+
+def make_driver(channel, **overrides):
+    config = {
+        "interface": "virtual",
+        "channel": channel,
+        "node_id": NODE,
+        "screw_lead": LEAD,
+        "encoder_counts": COUNTS,
+        "max_velocity": 0.1,
+        "sdo_timeout": 2.0,
+        "feedback_timeout": 2.0,
+        "watchdog_timeout": 30.0,
+    }
+    config.update(overrides)
+    return load_driver("epos2_canopen", config)
+
+
+@pytest.fixture
+def active(peer, channel):
+    driver = make_driver(channel)
+    driver.configure()
+    driver.activate()
+    yield driver
+    if driver.state is not LifecycleState.FINALIZED:
+        with contextlib.suppress(DriverFault):
+            driver.close()
+
+
+@pytest.mark.timeout(60)
+def test_configure_maps_rpdo_and_tpdos_into_the_drive(active, peer):
+    node = peer.node
+    assert node.rpdo[1].cob_id == 0x200 + NODE
+    assert [v.index for v in node.rpdo[1].map] == [0x206B]
+    assert [v.index for v in node.tpdo[1].map] == [0x6041, 0x6064]
+    assert [v.index for v in node.tpdo[2].map] == [0x606C]
+    assert node.tpdo[1].trans_type == 1
+    assert node.nmt.state == "OPERATIONAL"
+
+
+@pytest.mark.timeout(60)
+def test_activate_walks_cia402_to_operation_enabled(active, device):
+    assert device.controlwords == [0x06, 0x07, 0x0F]
+    assert device.state_word == OPERATION_ENABLED
+    assert active.read().state == "operation enabled"
+
+
+@pytest.mark.timeout(60)
+def test_full_lifecycle_commands_by_rpdo_and_reads_by_tpdo(peer, device, channel, clock):
+    driver = make_driver(channel, mode="profile_velocity")
+    driver.configure()
+    start = driver.read().position
+    driver.activate()
+    assert device.value(0x6061, 0) == 3
+    driver.write(VelocityCommand(-0.01))
+    assert device.wait_for_setpoint(lambda rpm: rpm == -120, WAIT)
+    assert [v.index for v in peer.node.rpdo[1].map] == [TARGET_VELOCITY.index]
+    clock.now += 0.5
+    state = driver.read()
+    assert state.velocity == pytest.approx(-0.01)
+    assert state.position == pytest.approx(start - 0.005)
+    driver.deactivate()
+    assert device.setpoints[-1] == 0
+    assert device.state_word == READY_TO_SWITCH_ON
+    driver.close()
+    assert driver.state is LifecycleState.FINALIZED
+
+
+@pytest.mark.timeout(60)
+def test_watchdog_sends_zero_velocity_when_writes_stop(peer, device, channel):
+    driver = make_driver(channel, watchdog_timeout=0.2)
+    driver.configure()
+    driver.activate()
+    driver.write(VelocityCommand(0.02))
+    assert device.wait_for_setpoint(lambda rpm: rpm == 240, WAIT)
+    assert device.wait_for_setpoint(lambda rpm: rpm == 0, WAIT)
+    with pytest.raises(WatchdogExpired):
+        driver.write(VelocityCommand(0.02))
+    driver.close()
+
+
+@pytest.mark.timeout(60)
+def test_drive_fault_is_decoded_from_error_code_and_history(active, device):
+    device.trip(0x8611)
+    device.trip(0x4210, error_register=0x09)
+    with pytest.raises(DeviceFault, match="overtemperature") as caught:
+        active.read()
+    assert caught.value.code == 0x4210
+    assert caught.value.error_register == 0x09
+    assert caught.value.history == (0x4210, 0x8611)
+    active.deactivate()
+    active.clear_fault()
+    active.activate()
+    assert active.read().state == "operation enabled"
+
+
+@pytest.mark.timeout(60)
+def test_silent_node_ends_in_communication_timeout(peer, device, channel):
+    driver = make_driver(channel, sdo_timeout=0.2, feedback_timeout=0.2)
+    driver.configure()
+    driver.activate()
+    device.silent = True
+    with pytest.raises(CommunicationTimeout, match="TPDO"):
+        driver.read()
+    with pytest.raises(CommunicationTimeout, match="SDO"):
+        driver.quick_stop()
+    device.silent = False
+    driver.close()
+
+
+@pytest.mark.timeout(60)
+def test_no_node_on_the_bus_fails_configure_with_a_timeout(channel):
+    driver = make_driver(channel, sdo_timeout=0.2)
+    with pytest.raises(CommunicationTimeout):
+        driver.configure()
+    assert driver.state is LifecycleState.UNCONFIGURED
+
+
+@pytest.mark.timeout(60)
+def test_wrong_product_code_is_an_identity_mismatch(peer, channel):
+    driver = make_driver(channel, product_code=0x12345678)
+    with pytest.raises(IdentityMismatch, match="product code"):
+        driver.configure()
+
+
+@pytest.mark.timeout(60)
+def test_sdo_abort_is_decoded(peer, channel):
+    link = CanopenLink("virtual", channel, 1_000_000, NODE, 2.0, 2.0, TARGET_VELOCITY)
+    try:
+        with pytest.raises(ObjectAccessError, match="read-only") as caught:
+            link.download(0x6041, 0, b"\x00\x00")
+        assert caught.value.code == 0x06010002
+    finally:
+        link.close()

@@ -13,7 +13,7 @@ import sys
 
 from stewart_apc.errors import ConvergenceError, InputError
 
-COMMANDS = ["efficiency", "demo", "simulate", "strategies", "solve"]
+COMMANDS = ["efficiency", "demo", "simulate", "strategies", "solve", "compare"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -9,6 +9,7 @@ import sys
 from typing import Any
 
 import numpy as np
+from rich.console import Console
 
 from stewart_apc.description import Platform, available_presets, load_platform
 from stewart_apc.errors import InputError
@@ -65,3 +66,8 @@ def _scalar(text: str) -> Any:
         except ValueError:
             pass
     return text
+
+
+def console() -> Console:
+    """Rich console on stdout; wide enough for tables when piped to a file."""
+    return Console(width=None if sys.stdout.isatty() else 160)

@@ -8,18 +8,25 @@ from pathlib import Path
 from rich.console import Console
 
 from stewart_apc.cli import example_epilog
+from stewart_apc.cli.common import console as make_console
 from stewart_apc.cli.efficiency import table3
-from stewart_apc.description import load_platform
+from stewart_apc.cli.simulate import summary_table
+from stewart_apc.description import Platform, load_platform
 from stewart_apc.efficiency import AXES, full_range_sweep
-from stewart_apc.plots import plot_efficiency
+from stewart_apc.plots import plot_efficiency, plot_force_tracking, plot_optimisation
+from stewart_apc.preload import load_strategy
+from stewart_apc.sim.force_tracking import simulate_force_tracking
+from stewart_apc.sim.optimisation import simulate_optimisation
+from stewart_apc.trajectories import OPTIMISATION_CASES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "demo",
         help="reproduce the paper's results on the built-in platforms",
-        description="Prints Table 3 for both presets and writes Fig. 9 (both variants) as PNG "
-        "into the output folder.",
+        description="Prints Table 3 for both presets and writes Fig. 9 (both variants); runs "
+        "the x-shear optimisation case with the paper's incremental search (Fig. 10) and the "
+        "redundant leg's force tracking of it (Fig. 12). Figures go to the output folder.",
         epilog=example_epilog("stewart-apc demo --out out"),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -28,11 +35,44 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    console = Console()
+    console = make_console()
     out = Path(args.out)
     platforms = [load_platform(name) for name in ("paper-upper", "paper-inner")]
+    efficiency(console, platforms, out)
+    optimisation(console, platforms[0], out)
+    return 0
+
+
+def efficiency(console: Console, platforms: list[Platform], out: Path) -> None:
+    """Section 4.1: Table 3 for both variants, Fig. 9."""
     for platform in platforms:
         console.print(table3(platform.name, [full_range_sweep(platform, a) for a in AXES]))
     fig9 = plot_efficiency([full_range_sweep(p, "tx") for p in platforms], out / "fig9.png")
     console.print(f"Fig. 9 (x translation, upper and inner variants): {fig9}")
-    return 0
+
+
+def optimisation(console: Console, platform: Platform, out: Path) -> None:
+    """Sections 4.2 and 4.3: the x-shear case (Fig. 10) and its force tracking (Fig. 12)."""
+    case = OPTIMISATION_CASES["shear-x"]
+    strategy = load_strategy("incremental")
+    run = simulate_optimisation(platform, case, strategy)
+    lim = platform.limits
+    fig10 = plot_optimisation(run, out / "fig10.png", lim.threshold + lim.margin)
+    console.print(
+        summary_table(
+            f"Fig. 10: x shear on {platform.name} (paper: preload peaks "
+            "near 1.2 kN, legs above 80 N)",
+            run.summary(),
+        )
+    )
+    console.print(f"Fig. 10: {fig10}")
+    tracking = simulate_force_tracking(platform, case, strategy, optimisation=run)
+    fig12 = plot_force_tracking(tracking, out / "fig12.png")
+    console.print(
+        summary_table(
+            "Fig. 12: redundant-leg force tracking (paper: max error about "
+            "45 N, about 8 N per leg)",
+            tracking.summary(),
+        )
+    )
+    console.print(f"Fig. 12: {fig12}")

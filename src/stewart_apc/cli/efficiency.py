@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from rich.console import Console
 from rich.table import Table
 
 from stewart_apc.cli import example_epilog
-from stewart_apc.cli.common import add_platform_argument, platform_from_args, print_json
+from stewart_apc.cli.common import add_platform_argument, console, platform_from_args, print_json
 from stewart_apc.efficiency import AXES, full_range_sweep, sweep
 from stewart_apc.errors import InputError
 
@@ -49,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         if args.json:
             print_json({"platform": platform.name, "rows": [table_row(s) for s in sweeps]})
         else:
-            Console().print(table3(platform.name, sweeps))
+            console().print(table3(platform.name, sweeps))
         return 0
     missing = [n for n in ("start", "stop", "step") if getattr(args, n) is None]
     if missing and len(missing) < 3:
@@ -70,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(s.to_json())
     else:
-        Console().print(sweep_table(s))
+        console().print(sweep_table(s))
     return 0
 
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from rich.console import Console
 from rich.table import Table
 
 from stewart_apc.cli import example_epilog
 from stewart_apc.cli.common import (
     add_platform_argument,
+    console,
     parse_options,
     parse_vector,
     platform_from_args,
@@ -141,7 +141,7 @@ def run_optimisation(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
-        Console().print(summary_table(f"optimisation on {platform.name}", summary))
+        console().print(summary_table(f"optimisation on {platform.name}", summary))
     return 0
 
 
@@ -195,5 +195,5 @@ def run_force_control(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
     else:
-        Console().print(summary_table(f"force control on {platform.name}", summary))
+        console().print(summary_table(f"force control on {platform.name}", summary))
     return 0

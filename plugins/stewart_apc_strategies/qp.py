@@ -13,9 +13,9 @@ with :math:`a, p, \ell, u` scaled alike, :math:`w` the smoothing weight on
 :math:`\|f_r - f_r(k-1)\|^2` and the box the redundant range (and the step window when the
 step limit is on). ``|f_r| >= r_min`` with both signs allowed is not convex: the QP is solved
 on the hull first, and split into the :math:`2^m` sign boxes only when its answer falls in the
-gap. With ``sign="auto"`` both patterns are solved, cheaper first, and the second is skipped
-when a closed-form lower bound (the cost minimised over the sum of its six constraints, a
-half-space) already exceeds the first's optimum.
+gap. With ``sign="auto"`` both patterns are solved and the cheaper kept; the second is skipped
+when a closed-form lower bound on its cost (the cost minimised over each of its constraints
+alone, a half-space) already exceeds the first's optimum.
 
 With no safe preload, the least violating one minimises the largest violation :math:`t`:
 :math:`\ell - t \le \sigma (a + B x) \le u + t`, an LP solved by the same backend.
@@ -95,14 +95,15 @@ class QpStrategy(Strategy):
             return None
         lb, ub = hull[0] / scale, hull[1] / scale
         H_inv = np.linalg.inv(H)
-        rows = {sigma: safe_zone_rows(problem, sigma, scale) for sigma in problem.patterns}
-        bounds = {sigma: _lower_bound(H_inv, q, *rows[sigma]) for sigma in rows}
+        # The pattern the load already leans towards first; the other only if its lower bound
+        # can beat the first's optimum (one QP per tick in the common case).
+        lean = 1.0 if problem.a.sum() >= 0.0 else -1.0
         boxes: list | None = None
         best, best_cost = None, math.inf
-        for sigma in sorted(bounds, key=bounds.get):
-            if bounds[sigma] >= best_cost:
+        for sigma in sorted(problem.patterns, key=lambda s: -s * lean):
+            G, h = safe_zone_rows(problem, sigma, scale)
+            if best is not None and _lower_bound(H_inv, q, G, h) >= best_cost:
                 continue
-            G, h = rows[sigma]
             x = self._qp(H, q, G, h, lb, ub)
             if x is not None and not inside_redundant_range(x * scale, problem, _GAP_TOL * scale):
                 boxes = boxes or redundant_boxes(problem, window)

@@ -13,7 +13,7 @@ import sys
 
 from stewart_apc.errors import ConvergenceError, InputError
 
-COMMANDS = ["efficiency", "demo", "simulate", "strategies", "solve", "compare"]
+COMMANDS = ["efficiency", "demo", "simulate", "strategies", "solve", "compare", "models"]
 
 
 def build_parser() -> argparse.ArgumentParser:

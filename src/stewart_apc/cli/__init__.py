@@ -13,7 +13,7 @@ import sys
 
 from stewart_apc.errors import ConvergenceError, InputError
 
-COMMANDS = ["efficiency", "demo", "simulate", "strategies", "solve", "compare", "models"]
+COMMANDS = ["efficiency", "demo", "simulate", "strategies", "solve", "compare", "models", "view"]
 
 
 def build_parser() -> argparse.ArgumentParser:

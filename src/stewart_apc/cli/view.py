@@ -1,0 +1,122 @@
+"""``stewart-apc view``: the platform in meshcat at a pose, or replaying a simulation log."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from stewart_apc.cli import example_epilog
+from stewart_apc.cli.common import add_platform_argument, parse_vector, platform_from_args
+from stewart_apc.errors import InputError
+from stewart_apc.pose import DEG, MM
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "view",
+        help="3D view in meshcat: legs coloured by backlash margin, force arrows, log replay",
+        description="Shows the platform in meshcat (a browser page). Legs 1-6 are green in "
+        "the safe zone of Eq. 18, amber within the margin of its ends, red outside the "
+        "backlash-free region of Eq. 1; arrows show each leg's force, the preload and the "
+        "external wrench. Without --html or --screenshot it serves the view until Ctrl-C.",
+        epilog=example_epilog(
+            "stewart-apc view --platform paper-upper --preload 300",
+            "stewart-apc view --pose 0,0,500,0,5,0 --wrench 200,0,0,0,20,0 --html view.html",
+            "stewart-apc simulate optimisation --case shear-x --out run.csv && "
+            "stewart-apc view --log run.csv",
+            "stewart-apc view --preload 300 --screenshot view.png",
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_platform_argument(p)
+    p.add_argument("--pose", help="x,y,z (mm),rx,ry,rz (deg); default the home pose")
+    p.add_argument(
+        "--preload",
+        help="redundant preload(s) in N, compression positive, one per redundant leg "
+        "(comma-separated); default the platform's initial preload",
+    )
+    p.add_argument(
+        "--wrench",
+        help="external wrench Fx,Fy,Fz (N),Mx,My,Mz (N*m) on the platform, in the base "
+        "frame, moment about the interaction point; default none",
+    )
+    p.add_argument(
+        "--log",
+        metavar="FILE",
+        help="replay a log of 'stewart-apc simulate optimisation --out' (.csv or .parquet)",
+    )
+    p.add_argument("--html", metavar="FILE", help="write a self-contained HTML page and exit")
+    p.add_argument(
+        "--screenshot", metavar="FILE.png", help="render in headless Chromium, save, and exit"
+    )
+    p.add_argument(
+        "--port", type=int, help="web port of the viewer (default: first free from 7000)"
+    )
+    p.set_defaults(func=run_view)
+
+
+def run_view(args: argparse.Namespace) -> int:
+    from stewart_apc.viewer import (
+        ViewerServer,
+        instant_frames,
+        log_frames,
+        platform_scene,
+        save_screenshot,
+        view_model,
+    )
+    from stewart_apc.viewer.browser import INSTALL_HINT, chromium_paths
+
+    platform = platform_from_args(args)
+    if args.screenshot and chromium_paths() is None:
+        raise InputError("screenshot", args.screenshot, f"needs Chromium; {INSTALL_HINT}")
+    if args.log:
+        given = [name for name in ("pose", "preload", "wrench") if getattr(args, name)]
+        if given:
+            raise InputError(
+                f"--{given[0]}", getattr(args, given[0]), "a --log replays its own; drop one"
+            )
+        from stewart_apc.timeseries import read_columns
+
+        frames = log_frames(platform, read_columns(args.log), args.log)
+        title = f"{platform.name}: {Path(args.log).name}"
+    else:
+        frames = instant_frames(platform, *_instant(args, platform))
+        title = platform.name
+    scene = platform_scene(view_model(platform), frames, title)
+    with ViewerServer(port=args.port) as server:
+        server.send_all(scene.commands)
+        if args.html:
+            out = Path(args.html)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(server.static_html())
+            print(out)
+        if args.screenshot:
+            print(save_screenshot(server.web_url, sorted(scene.paths()), args.screenshot))
+        if args.html or args.screenshot:
+            return 0
+        print(f"meshcat view of {platform.name}: {server.web_url}  (Ctrl-C to stop)", flush=True)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            return 0
+
+
+def _instant(args: argparse.Namespace, platform) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pose (SI), preloads and wrench from the edge-unit options."""
+    if args.pose:
+        edge = parse_vector(args.pose, 6, "pose")
+        pose = np.concatenate([edge[:3] * MM, edge[3:] * DEG])
+    else:
+        pose = platform.home
+    m = platform.n_redundant
+    preload = (
+        parse_vector(args.preload, m, "preload")
+        if args.preload
+        else np.full(m, platform.limits.initial)
+    )
+    wrench = parse_vector(args.wrench, 6, "wrench") if args.wrench else np.zeros(6)
+    return pose, preload, wrench

@@ -1,0 +1,85 @@
+"""Every notebook runs top to bottom, headless, and its closing summary shows the paper's
+result: the last code cell prints one JSON object, checked here against the paper's figures.
+"""
+
+import json
+import time
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+PATHS = sorted(NOTEBOOKS.glob("*.ipynb"))
+BUDGET_S = 120.0
+
+
+def check_distribution_efficiency(s):
+    # Table 3: the inner leg keeps every translation above 0.09; the upper leg needs x and y
+    # translation restricted, and keeps z translation at 0.18 over the full range.
+    assert s["paper-inner"]["tx"] > 0.09
+    assert s["paper-inner"]["tz"] == pytest.approx(0.18, abs=0.01)
+    assert {"tx", "ty"} <= set(s["restricted"]["paper-upper"])
+    assert not {"tx", "ty", "tz"} & set(s["restricted"]["paper-inner"])
+
+
+def check_preload_optimisation(s):
+    # Figs. 10, 11: peaks near 1.2 kN and 0.65 kN, legs never below the 80 N edge.
+    assert s["fig10_peak_N"] == pytest.approx(1200, rel=0.05)
+    assert s["fig11_peak_N"] == pytest.approx(650, rel=0.05)
+    assert s["min_leg_force_N"] >= 80.0 - 0.01
+    assert set(s["violations"]) >= {"incremental", "interval", "qp", "lp"}
+    assert not any(s["violations"].values())
+
+
+def check_force_control(s):
+    # Fig. 12: about 45 N on the redundant leg, about 8 N on legs 1-6.
+    assert 30 < s["max_error_N"] < 70
+    assert s["max_leg_error_N"] < 15
+    assert s["stable"]
+    assert 0.5 < s["bandwidth_hz"] < 3.0
+
+
+def check_strategy_plugin(s):
+    assert s["run_max_gap_N"] < 0.05
+    assert s["violations"] == {"lowest-safe": 0, "interval": 0}
+
+
+CHECKS = {
+    "01_distribution_efficiency": check_distribution_efficiency,
+    "02_preload_optimisation": check_preload_optimisation,
+    "03_force_control": check_force_control,
+    "06_writing_a_strategy_plugin": check_strategy_plugin,
+}
+
+
+def closing_summary(nb) -> dict:
+    last = [c for c in nb.cells if c.cell_type == "code"][-1]
+    text = "".join(o.get("text", "") for o in last.outputs if o.output_type == "stream")
+    return json.loads(text.strip().splitlines()[-1])
+
+
+@pytest.mark.timeout(3 * BUDGET_S)
+@pytest.mark.parametrize("path", PATHS, ids=[p.stem for p in PATHS])
+def test_notebook_runs_and_shows_the_papers_result(path):
+    nb = nbformat.read(path, as_version=4)
+    started = time.perf_counter()
+    NotebookClient(
+        nb,
+        timeout=BUDGET_S,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(NOTEBOOKS)}},
+    ).execute()
+    assert time.perf_counter() - started < BUDGET_S
+    errors = [o for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
+    assert not errors
+    CHECKS[path.stem](closing_summary(nb))
+
+
+def test_every_notebook_is_checked_and_committed_without_outputs():
+    assert {p.stem for p in PATHS} == set(CHECKS)
+    for path in PATHS:
+        nb = nbformat.read(path, as_version=4)
+        code = [c for c in nb.cells if c.cell_type == "code"]
+        assert all(not c.outputs and c.execution_count is None for c in code), path.name

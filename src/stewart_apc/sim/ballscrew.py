@@ -1,0 +1,396 @@
+r"""Six ballscrew legs with backlash under dual-loop PID, and the platform they carry: the
+compiled 10 kHz kernel of the experiment simulation (Section 5).
+
+Each leg ``i`` is a motor (angle :math:`\theta_i`) turning a screw of lead :math:`L` whose
+nut, at :math:`n_i = L\theta_i + n_{0,i}` in leg-length coordinates, drives the piston, whose
+position is the leg length :math:`l_i` (the piston is pinned to the platform). Between nut
+and piston sit a backlash gap :math:`g` and the axial compliance :math:`k_s, c_s` of
+screw, nut and bearings. With :math:`\delta_i = n_i - l_i`,
+
+.. math::
+
+    f_i = \begin{cases}
+      \max(0,\; k_s(\delta_i - g/2) + c_s\dot\delta_i) & \delta_i > g/2 \\
+      0 & |\delta_i| \le g/2 \\
+      \min(0,\; k_s(\delta_i + g/2) + c_s\dot\delta_i) & \delta_i < -g/2
+    \end{cases}
+
+(compression positive: the nut pushes the piston out). The contact only pushes, so the
+damper never pulls the flanks together. The motor:
+
+.. math:: J_m \ddot\theta_i = \tau_i - B_m \dot\theta_i - \tau_c\,\mathrm{sgn}(\dot\theta_i) - L f_i
+
+with Coulomb friction as a set-valued law (the rotor sticks when the step's friction impulse
+can stop it), so it holds still without a regularising slope. The platform:
+
+.. math:: M_{red}\,\dot V = J^T f + J_7^T f_7 + W_{spec} - h ,
+
+with ``V = (v, omega)`` of o in O, :math:`M_{red}`, :math:`h` (Coriolis and gravity) and the
+Jacobians held over a 100 Hz tick, and the pose integrated as a small world-frame increment
+``dx = (dt, dphi)`` from the tick's anchor pose, leg lengths to first order,
+:math:`l = l_a + J\,dx`. The specimen is a spring-damper about the interaction point ``r``:
+:math:`F = F_a - K_t(dt + d\phi\times r) - C_t(v + \omega\times r)`,
+:math:`M = M_a - K_r d\phi - C_r\omega`, moved to o as :math:`M + r \times F`.
+
+Control, per leg, every control period ``T`` (10 kHz), kinematics-based as on the rig: the
+outer loop on the linear encoder (the piston) gives a nut velocity reference from the
+desired length :math:`l_d` (inverse kinematics at 1 kHz) and its rate,
+:math:`v_r = \dot l_d + K_{po} e + K_{io}\int e`, :math:`e = l_d - l`; the inner loop on the
+motor encoder is a PI on the rotor speed (backward difference of the encoder angle),
+:math:`\tau = K_{pv} e_\omega + K_{iv}\int e_\omega`, :math:`e_\omega = v_r/L - \hat\omega`,
+saturated at the torque limit with conditional integration. The torque is held over the
+``substeps`` plant steps of a control period (semi-implicit Euler).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numba import njit
+
+from stewart_apc.errors import InputError
+
+# Layout of the flat state vector: motor angle and rate, outer and inner integrals, the
+# encoder angle of the previous sample, the pose increment and the twist, the held torque.
+THETA, OMEGA, OUTER_I, INNER_I, THETA_PREV, DX, TWIST, TORQUE = (6 * k for k in range(8))
+STATE_SIZE = 48
+
+# Layout of the packed parameter vector the kernel reads.
+(
+    P_LEAD,
+    P_INERTIA,
+    P_DAMPING,
+    P_COULOMB,
+    P_HALF_GAP,
+    P_STIFFNESS,
+    P_CONTACT_DAMPING,
+    P_TORQUE_LIMIT,
+    P_KPO,
+    P_KIO,
+    P_KPV,
+    P_KIV,
+    P_PERIOD,
+    P_SUBSTEPS,
+) = range(14)
+
+
+@dataclass(frozen=True)
+class BallscrewParams:
+    """One position-controlled leg (SI), an EDRIVE VT209-07 ballscrew on an Aerotech BM250.
+
+    - ``lead`` (m/rad): 0.404 mm/rad (2.54 mm/rev), the VT209-07 lead of Table 5.
+    - ``motor_inertia`` (kg m^2): 1e-4, rotor plus screw, as Table 5.
+    - ``motor_damping`` (N m s/rad): 0.005, as Table 5.
+    - ``coulomb_torque`` (N m): 0.01, screw, nut and seal drag; 25 N at the nut.
+    - ``backlash`` (m): 0.05 mm, the paper's figure, the full gap between the flanks.
+    - ``stiffness`` (N/m): 50 N/um, screw, nut and bearings in series.
+    - ``damping`` (N s/m): 2 kN s/m, about 4 % of critical on the platform's modes.
+    - ``torque_limit`` (N m): 2, the amplifier's peak current through the motor constant.
+    """
+
+    lead: float = 0.404e-3
+    motor_inertia: float = 1e-4
+    motor_damping: float = 0.005
+    coulomb_torque: float = 0.01
+    backlash: float = 0.05e-3
+    stiffness: float = 50e6
+    damping: float = 2e3
+    torque_limit: float = 2.0
+
+    def __post_init__(self) -> None:
+        _check_fields(
+            self,
+            positive=("lead", "motor_inertia", "stiffness", "torque_limit"),
+        )
+
+
+@dataclass(frozen=True)
+class ServoGains:
+    """The dual-loop PID of each leg, run at ``rate`` (Hz) with ``substeps`` plant steps per
+    control period.
+
+    - ``position_kp`` (1/s) 50 and ``position_ki`` (1/s^2) 400: the outer loop on the
+      linear encoder, an 8 Hz loop (``omega_n = 20`` 1/s, damping 1.25) well under the
+      inner loop. Near 20 Hz (120 1/s) it pumps the platform's rattle between the gaps
+      (about 105 Hz) into a limit cycle of kilonewtons on all six legs as soon as one leg
+      loses contact, where the rig showed micrometres.
+    - ``velocity_kp`` (N m s/rad) 0.1 and ``velocity_ki`` (N m/rad) 20: the inner loop on
+      the rotor speed, about 70 Hz, damped by its own ``kp``.
+    - ``rate`` 10 kHz, the FPGA loop of Section 5; ``substeps`` 2, so the plant step
+      (50 us) resolves the platform's stiffest mode on its legs (about 420 Hz) with margin.
+    """
+
+    position_kp: float = 50.0
+    position_ki: float = 400.0
+    velocity_kp: float = 0.1
+    velocity_ki: float = 20.0
+    rate: float = 10_000.0
+    substeps: int = 2
+
+    def __post_init__(self) -> None:
+        _check_fields(self, positive=("position_kp", "velocity_kp", "velocity_ki", "rate"))
+        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+            raise InputError("substeps", self.substeps, "must be a positive integer")
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate
+
+    @property
+    def plant_step(self) -> float:
+        return 1.0 / (self.rate * self.substeps)
+
+
+def _check_fields(value, positive: tuple[str, ...]) -> None:
+    for f in fields(value):
+        v = getattr(value, f.name)
+        if not (isinstance(v, int | float) and math.isfinite(v)):
+            raise InputError(f.name, v, "must be a finite number")
+        if f.name in positive and v <= 0.0:
+            raise InputError(f.name, v, "must be positive")
+        if v < 0.0:
+            raise InputError(f.name, v, "must not be negative")
+
+
+def pack_params(leg: BallscrewParams, gains: ServoGains) -> np.ndarray:
+    """The parameter vector the kernel reads (layout ``P_*``)."""
+    return np.array(
+        [
+            leg.lead,
+            leg.motor_inertia,
+            leg.motor_damping,
+            leg.coulomb_torque,
+            0.5 * leg.backlash,
+            leg.stiffness,
+            leg.damping,
+            leg.torque_limit,
+            gains.position_kp,
+            gains.position_ki,
+            gains.velocity_kp,
+            gains.velocity_ki,
+            gains.period,
+            float(gains.substeps),
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class HeldTick:
+    """What the platform side holds over one tick (all in O, about o).
+
+    ``inv_mass`` (6, 6) :math:`M_{red}^{-1}`; ``bias`` (6,) :math:`h`; ``jacobian`` (6, 6)
+    legs 1-6; ``lengths`` (6,) at the anchor; ``redundant_row`` (6,) :math:`J_7`;
+    ``spec_wrench`` (6,) the specimen's wrench at ``r`` at the anchor; ``spec_stiffness`` and
+    ``spec_damping`` (6,); ``arm`` (3,) :math:`r = R_a r_e`.
+    """
+
+    inv_mass: np.ndarray
+    bias: np.ndarray
+    jacobian: np.ndarray
+    lengths: np.ndarray
+    redundant_row: np.ndarray
+    spec_wrench: np.ndarray
+    spec_stiffness: np.ndarray
+    spec_damping: np.ndarray
+    arm: np.ndarray
+
+
+@njit(cache=True)
+def contact_force(delta: float, rate: float, half_gap: float, k: float, c: float) -> float:
+    """The nut-piston force of the module docstring: zero in the gap, only pushing."""
+    if delta > half_gap:
+        f = k * (delta - half_gap) + c * rate
+        return f if f > 0.0 else 0.0
+    if delta < -half_gap:
+        f = k * (delta + half_gap) + c * rate
+        return f if f < 0.0 else 0.0
+    return 0.0
+
+
+@njit(cache=True)
+def _servo(s, p, l_d, l_d_rate, jacobian, lengths):
+    """One control sample: both loops of every leg; the torque goes to ``s[TORQUE:]``."""
+    lead, period = p[P_LEAD], p[P_PERIOD]
+    kpo, kio, kpv, kiv = p[P_KPO], p[P_KIO], p[P_KPV], p[P_KIV]
+    limit = p[P_TORQUE_LIMIT]
+    for i in range(6):
+        length = lengths[i]
+        for j in range(6):
+            length += jacobian[i, j] * s[DX + j]
+        error = l_d[i] - length
+        s[OUTER_I + i] += period * error
+        v_ref = l_d_rate[i] + kpo * error + kio * s[OUTER_I + i]
+        speed = (s[THETA + i] - s[THETA_PREV + i]) / period
+        s[THETA_PREV + i] = s[THETA + i]
+        e_w = v_ref / lead - speed
+        integral = s[INNER_I + i] + period * e_w
+        torque = kpv * e_w + kiv * integral
+        if -limit <= torque <= limit:
+            s[INNER_I + i] = integral
+        else:
+            if (torque > 0.0) != (e_w > 0.0):
+                s[INNER_I + i] = integral
+            torque = limit if torque > 0.0 else -limit
+        s[TORQUE + i] = torque
+
+
+@njit(cache=True)
+def _plant_step(s, p, offset, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch):
+    """One semi-implicit Euler step of motors and platform. ``scratch`` (18,) receives the
+    leg forces (0:6) and the specimen wrench at ``r`` (6:12); 12:18 is the platform load."""
+    lead, inertia, damping, coulomb = p[P_LEAD], p[P_INERTIA], p[P_DAMPING], p[P_COULOMB]
+    half_gap, k, c = p[P_HALF_GAP], p[P_STIFFNESS], p[P_CONTACT_DAMPING]
+    # held_vec: bias 0:6, J7 6:12, specimen wrench 12:18, stiffness 18:24, damping 24:30,
+    # arm 30:33
+    forces = scratch[0:6]
+    wrench = scratch[6:12]
+    load = scratch[12:18]
+    for i in range(6):
+        length = lengths[i]
+        rate = 0.0
+        for j in range(6):
+            length += jacobian[i, j] * s[DX + j]
+            rate += jacobian[i, j] * s[TWIST + j]
+        delta = lead * s[THETA + i] + offset[i] - length
+        f = contact_force(delta, lead * s[OMEGA + i] - rate, half_gap, k, c)
+        forces[i] = f
+    rx, ry, rz = held_vec[30], held_vec[31], held_vec[32]
+    dpx, dpy, dpz = s[DX + 3], s[DX + 4], s[DX + 5]
+    wx, wy, wz = s[TWIST + 3], s[TWIST + 4], s[TWIST + 5]
+    disp = (
+        s[DX + 0] + dpy * rz - dpz * ry,
+        s[DX + 1] + dpz * rx - dpx * rz,
+        s[DX + 2] + dpx * ry - dpy * rx,
+    )
+    vel = (
+        s[TWIST + 0] + wy * rz - wz * ry,
+        s[TWIST + 1] + wz * rx - wx * rz,
+        s[TWIST + 2] + wx * ry - wy * rx,
+    )
+    for j in range(3):
+        wrench[j] = held_vec[12 + j] - held_vec[18 + j] * disp[j] - held_vec[24 + j] * vel[j]
+        wrench[3 + j] = (
+            held_vec[15 + j]
+            - held_vec[21 + j] * s[DX + 3 + j]
+            - held_vec[27 + j] * s[TWIST + 3 + j]
+        )
+    fx, fy, fz = wrench[0], wrench[1], wrench[2]
+    load[0], load[1], load[2] = fx, fy, fz
+    load[3] = wrench[3] + ry * fz - rz * fy
+    load[4] = wrench[4] + rz * fx - rx * fz
+    load[5] = wrench[5] + rx * fy - ry * fx
+    for j in range(6):
+        total = load[j] + held_vec[6 + j] * f7 - held_vec[j]
+        for i in range(6):
+            total += jacobian[i, j] * forces[i]
+        load[j] = total
+    for j in range(6):
+        acc = 0.0
+        for m in range(6):
+            acc += inv_mass[j, m] * load[m]
+        s[TWIST + j] += dt * acc
+    for j in range(6):
+        s[DX + j] += dt * s[TWIST + j]
+    impulse = coulomb * dt / inertia
+    for i in range(6):
+        w = (
+            s[OMEGA + i]
+            + dt * (s[TORQUE + i] - damping * s[OMEGA + i] - lead * forces[i]) / inertia
+        )
+        if w > impulse:
+            w -= impulse
+        elif w < -impulse:
+            w += impulse
+        else:
+            w = 0.0
+        s[OMEGA + i] = w
+        s[THETA + i] += dt * w
+
+
+@njit(cache=True)
+def control_sample(s, p, offset, l_d, l_d_rate, f7, held_vec, inv_mass, jacobian, lengths):
+    """One control period: servo, then ``substeps`` plant steps (for linearisation)."""
+    scratch = np.empty(18)
+    _servo(s, p, l_d, l_d_rate, jacobian, lengths)
+    n = int(p[P_SUBSTEPS])
+    dt = p[P_PERIOD] / n
+    for _ in range(n):
+        _plant_step(s, p, offset, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch)
+
+
+@njit(cache=True)
+def advance_tick(
+    s,
+    p,
+    offset,
+    l_d,
+    l_d_rate,
+    f7_start,
+    f7_end,
+    held_vec,
+    inv_mass,
+    jacobian,
+    lengths,
+    last_sign,
+    sign_changes,
+    min_abs,
+    rec_dx,
+    rec_force,
+    rec_wrench,
+):
+    """One tick: ``len(l_d)`` kinematics samples (1 kHz, desired lengths ``l_d`` and rates
+    held), each ``samples`` control periods of ``substeps`` plant steps. ``f7`` goes
+    linearly from ``f7_start`` to ``f7_end``. Counts each leg's sign changes into
+    ``sign_changes`` (``last_sign`` carries the last non-zero sign across ticks), keeps the
+    smallest ``|f_i|`` in ``min_abs[0]`` and records ``dx``, leg forces and the specimen
+    wrench at the end of each kinematics sample."""
+    scratch = np.empty(18)
+    forces = scratch[0:6]
+    wrench = scratch[6:12]
+    n_sub = int(p[P_SUBSTEPS])
+    period = p[P_PERIOD]
+    dt = period / n_sub
+    n_kin = l_d.shape[0]
+    samples = int(1e-3 / period + 0.5)
+    total = n_kin * samples * n_sub
+    step = 0
+    for m in range(n_kin):
+        for _ in range(samples):
+            _servo(s, p, l_d[m], l_d_rate[m], jacobian, lengths)
+            for _ in range(n_sub):
+                f7 = f7_start + (f7_end - f7_start) * (step + 0.5) / total
+                _plant_step(s, p, offset, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch)
+                step += 1
+                for i in range(6):
+                    f = forces[i]
+                    if f > 0.0:
+                        if last_sign[i] < 0.0:
+                            sign_changes[i] += 1
+                        last_sign[i] = 1.0
+                    elif f < 0.0:
+                        if last_sign[i] > 0.0:
+                            sign_changes[i] += 1
+                        last_sign[i] = -1.0
+                    a = abs(f)
+                    if a < min_abs[0]:
+                        min_abs[0] = a
+        for j in range(6):
+            rec_dx[m, j] = s[DX + j]
+            rec_force[m, j] = forces[j]
+            rec_wrench[m, j] = wrench[j]
+
+
+def held_vector(held: HeldTick) -> np.ndarray:
+    """The flat held-vector layout ``_plant_step`` reads."""
+    return np.concatenate(
+        [
+            held.bias,
+            held.redundant_row,
+            held.spec_wrench,
+            held.spec_stiffness,
+            held.spec_damping,
+            held.arm,
+        ]
+    )

@@ -1,0 +1,655 @@
+r"""Section 5: the physical experiment, closed loop (Fig. 16, Table 7).
+
+The platform deforms a stiff polymer specimen through one of the load cases of
+:data:`~stewart_apc.trajectories.EXPERIMENT_CASES` while six ballscrew legs with backlash
+track the desired pose under dual-loop PID (:mod:`stewart_apc.sim.ballscrew`, 10 kHz). The
+preload against backlash comes either from a dead mass on the platform (``dmp``) or from the
+redundant leg under active preload control (``apc``): every 100 Hz tick the strategy solves
+Eqs. 16-18 on the latest load-cell sample (200 Hz, noisy) and the redundant leg's force loop
+(Eq. 22 around Eqs. 19-21, :class:`~stewart_apc.force_control.RedundantLegLoop`) tracks it.
+
+The platform's rigid-body dynamics come from the Pinocchio tree of
+:mod:`stewart_apc.multibody`, projected onto the platform coordinates as
+:mod:`stewart_apc.dynamics.rigid` does: with :math:`\dot q = G V`,
+
+.. math:: M_{red} = G^T M_{tree} G, \qquad h = G^T \tau_{rnea}(q, \dot q, \dot G V),
+
+so that :math:`M_{red}\dot V + h = J^T f + J_7^T f_7 + W_{spec}` (:func:`reduced_dynamics`).
+Approximation: :math:`M_{red}`, :math:`h` and the leg Jacobians are evaluated at each tick's
+actual pose and twist and held for the tick's 10 ms; the motion is slow (under 0.1 mm/s,
+0.2 deg/s), so over a tick they change by parts in 10^5, while the pose itself is integrated
+in the kernel and re-anchored exactly every tick.
+
+Choices the paper leaves open, and why:
+
+- Specimen stiffness (N/mm, N m/deg) :data:`SPECIMEN_STIFFNESS`: Table 7's maximum load over
+  each case's amplitude (100 N / 1 mm, 120 N / 1 mm, 500 N / 0.4 mm, 45 N m / 6 deg,
+  27 N m / 6 deg), the bending stiffness for both axes; damping ``k * 2 ms`` (a polymer's
+  loss, a corner near 80 Hz).
+- The load cell adds uniform noise of +-6 N and +-0.3 N m (Section 5's band) to the
+  specimen wrench, sampled at 200 Hz; the 100 Hz tick reads the latest sample.
+- Limits (Table 6): :func:`experiment_limits` replaces ``f_bt = 80 N``, ``f_sm = 20 N``
+  and the redundant range 150-1000 N, compression only (the shock absorber's linear range),
+  in the platform's own :class:`~stewart_apc.description.ActuatorLimits`.
+- Redundant leg: :data:`~stewart_apc.redundant_leg.TABLE_6` with gravity taken along the
+  platform's own redundant leg; the preload the force loop feeds back is the shock absorber's
+  travel times its stiffness, as on the rig. Its own masses live in Eqs. 19-21, so the tree
+  carries a massless redundant leg. Within a tick, the preload on the platform moves
+  linearly from the previous tick's value to the leg's value at the tick's end.
+- Dead mass: 180 N at the platform's centre of gravity, added to the tree's platform body.
+- The run starts at rest at home in static equilibrium and holds there ``settle`` seconds
+  before the protocol; the statistics cover the protocol only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pinocchio as pin
+from scipy.spatial.transform import Rotation
+
+from stewart_apc.description import ActuatorLimits, LegInertia, Platform
+from stewart_apc.dynamics import make_model
+from stewart_apc.dynamics.rigid import platform_force
+from stewart_apc.environment import StiffEnvironment
+from stewart_apc.errors import InputError
+from stewart_apc.force_control import RedundantLegLoop
+from stewart_apc.kinematics import leg_geometry, leg_motion
+from stewart_apc.multibody import Multibody, chain_state, load_multibody
+from stewart_apc.pose import DEG, rotation_angles
+from stewart_apc.preload import PreloadProblem, Strategy, load_strategy
+from stewart_apc.redundant_leg import TABLE_6, RedundantLegParams
+from stewart_apc.sim.ballscrew import (
+    DX,
+    INNER_I,
+    P_COULOMB,
+    P_KIV,
+    P_KPO,
+    P_PERIOD,
+    STATE_SIZE,
+    TWIST,
+    BallscrewParams,
+    HeldTick,
+    ServoGains,
+    advance_tick,
+    control_sample,
+    held_vector,
+    pack_params,
+)
+from stewart_apc.trajectories import LoadCase, platform_trajectory
+from stewart_apc.urdf import write_urdf
+
+PRELOADS = ("dmp", "apc")
+SPECIMEN_STIFFNESS = (100.0, 120.0, 1250.0, 7.5, 7.5, 4.5)
+"""N/mm (x, y, z) and N m/deg (rx, ry, rz): Table 7's maximum loads over the amplitudes."""
+LOAD_CELL_NOISE = (6.0, 6.0, 6.0, 0.3, 0.3, 0.3)
+"""Half-width (N, N m) of the load cell's uniform noise (Section 5: about +-6 N, +-0.3 N m)."""
+ARCSEC = DEG / 3600.0
+AXES = ("tx", "ty", "tz", "rx", "ry", "rz")
+
+TABLE_7 = {
+    "shear-x": (100.0, (6.40, 4.92, 1.87, 6.02, 4.08, 6.23), (2.04, 1.19, 0.63, 1.27, 0.89, 1.70)),
+    "shear-y": (120.0, (2.51, 6.40, 1.32, 4.17, 3.44, 3.52), (1.90, 2.61, 0.84, 2.03, 2.14, 1.85)),
+    "compression-z": (
+        500.0,
+        (18.68, 18.28, 9.87, 18.64, 27.44, 17.20),
+        (1.97, 2.05, 0.73, 1.69, 1.80, 1.86),
+    ),
+    "bending-x": (
+        45.0,
+        (6.34, 14.16, 3.01, 10.50, 7.81, 10.53),
+        (4.70, 3.79, 1.09, 2.95, 2.91, 3.85),
+    ),
+    "bending-y": (45.0, (9.66, 7.53, 3.28, 7.37, 8.25, 8.00), (3.14, 4.14, 1.22, 3.19, 2.96, 3.40)),
+    "torsion-z": (
+        27.0,
+        (10.39, 7.63, 3.03, 10.47, 13.32, 7.42),
+        (4.06, 4.00, 1.38, 2.77, 3.27, 4.31),
+    ),
+}
+"""The paper's Table 7: max load (N or N m), RMS errors (um x3, arcsec x3) under DMP and APC."""
+
+
+@dataclass(frozen=True)
+class ExperimentSettings:
+    """Everything the experiment simulation needs besides the platform and the load case.
+
+    ``redundant`` None takes :data:`TABLE_6` with gravity along the platform's redundant
+    leg. ``dead_mass`` is the dead-mass preload's weight (N). ``tick`` (s) is the period of
+    the optimiser and the force loop; ``settle`` (s) the hold at home before the protocol.
+    """
+
+    leg: BallscrewParams = field(default_factory=BallscrewParams)
+    servo: ServoGains = field(default_factory=ServoGains)
+    redundant: RedundantLegParams | None = None
+    specimen_stiffness: tuple[float, ...] = SPECIMEN_STIFFNESS
+    specimen_damping_time: float = 2e-3
+    dead_mass: float = 180.0
+    noise: tuple[float, ...] = LOAD_CELL_NOISE
+    load_cell_rate: float = 200.0
+    tick: float = 0.01
+    settle: float = 0.5
+    strategy: str = "interval"
+    model: str = "static"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("specimen_damping_time", "dead_mass", "settle"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise InputError(name, value, "must be a finite non-negative number")
+        for name in ("specimen_stiffness", "noise"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (6,) or not np.all(np.isfinite(value)) or np.any(value < 0):
+                raise InputError(name, getattr(self, name), "expected 6 finite values >= 0")
+        if not (math.isfinite(self.tick) and self.tick > 0):
+            raise InputError("tick", self.tick, "must be a positive period (s)")
+        kinematics = self.tick / 1e-3
+        if abs(kinematics - round(kinematics)) > 1e-9 or round(kinematics) < 1:
+            raise InputError("tick", self.tick, "must be a whole number of 1 ms kinematics samples")
+        samples = 1e-3 * self.servo.rate
+        if abs(samples - round(samples)) > 1e-9 or round(samples) < 1:
+            raise InputError("rate", self.servo.rate, "must be a whole multiple of 1 kHz")
+        per_sample = self.tick * self.load_cell_rate
+        if abs(per_sample - round(per_sample)) > 1e-9 or round(per_sample) < 1:
+            raise InputError(
+                "load_cell_rate", self.load_cell_rate, "needs a whole number of samples per tick"
+            )
+
+
+def experiment_limits(platform: Platform) -> ActuatorLimits:
+    """Table 6's limits in the platform's own: ``f_bt = 80 N``, ``f_sm = 20 N``, the
+    redundant leg compression-only between 150 N and 1000 N (starting from 150 N)."""
+    return replace(
+        platform.limits,
+        threshold=80.0,
+        margin=20.0,
+        redundant_min=150.0,
+        redundant_max=1000.0,
+        redundant_sign="compression",
+        initial=150.0,
+    )
+
+
+def redundant_params(platform: Platform) -> RedundantLegParams:
+    """Table 6's redundant leg with gravity along this platform's redundant leg at home."""
+    s7 = leg_geometry(platform, platform.home).units[0, 6]
+    return replace(TABLE_6, gravity_along_leg=float(platform.gravity @ s7))
+
+
+class ReducedDynamics:
+    r"""The platform's dynamics in its own coordinates (module docstring):
+    :math:`M_{red} = G^T M_{tree} G` and :math:`h = G^T \tau_{rnea}(q, \dot q, \dot G V)`,
+    gravity of platform and legs included, for one pose and twist of o in O."""
+
+    def __init__(self, platform: Platform):
+        self.multibody: Multibody = load_multibody(write_urdf(platform))
+        self.model = self.multibody.model
+        self.model.gravity = pin.Motion(np.asarray(platform.gravity, dtype=float), np.zeros(3))
+        self.data = self.model.createData()
+        legs = self.multibody.legs
+        self._leg_v = legs.leg_v
+        self._force_v = legs.platform_v[:3]
+        self._moment_v = legs.platform_v[3:]
+        self._G = np.zeros((self.model.nv, 6))
+
+    def __call__(self, pose: np.ndarray, twist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(M_red (6, 6), h (6,))`` at a pose ``(6,)`` and twist ``(6,)``."""
+        state = chain_state(self.multibody, pose, twist, np.zeros(6))
+        q, v = state.q[0], state.v[0]
+        tau = pin.rnea(self.model, self.data, q, v, state.a[0])
+        h = platform_force(state, tau[None], self._leg_v, self._force_v, self._moment_v)[0]
+        M = pin.crba(self.model, self.data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        G = self._G
+        G[self._leg_v.ravel()] = state.rows[0].reshape(-1, 6)
+        RT = state.R[0].T
+        G[self._force_v, :3] = RT
+        G[self._moment_v, 3:] = RT
+        return G.T @ M @ G, h
+
+
+@dataclass(frozen=True)
+class ExperimentRun:
+    """One run's time series at 1 kHz over the protocol (``t`` from 0): ``pose_error``
+    (N, 6) actual minus desired (m, and the rotation vector in rad), ``leg_forces`` (N, 6),
+    ``wrench`` (N, 6) the specimen's; ``measured`` (M, 6) the load-cell samples with their
+    times ``t_measured``; per tick ``t_tick``, ``preload_desired`` and ``preload``."""
+
+    case: str
+    preload_method: str
+    axis: int
+    t: np.ndarray
+    pose_error: np.ndarray
+    leg_forces: np.ndarray
+    wrench: np.ndarray
+    t_measured: np.ndarray
+    measured: np.ndarray
+    t_tick: np.ndarray
+    preload_desired: np.ndarray
+    preload: np.ndarray
+    sign_changes: np.ndarray
+    min_abs_leg_force: float
+    threshold: float
+
+    @property
+    def rms_um(self) -> np.ndarray:
+        return np.sqrt(np.mean(self.pose_error[:, :3] ** 2, axis=0)) / 1e-6
+
+    @property
+    def rms_arcsec(self) -> np.ndarray:
+        return np.sqrt(np.mean(self.pose_error[:, 3:] ** 2, axis=0)) / ARCSEC
+
+    @property
+    def max_load(self) -> float:
+        """Largest ``|load|`` on the case's axis (N or N m) at the interaction point."""
+        return float(np.abs(self.wrench[:, self.axis]).max())
+
+    def summary(self) -> dict:
+        return {
+            "case": self.case,
+            "preload": self.preload_method,
+            "rms_um": [round(float(v), 3) for v in self.rms_um],
+            "rms_arcsec": [round(float(v), 3) for v in self.rms_arcsec],
+            "min_abs_leg_force": round(self.min_abs_leg_force, 3),
+            "leg_sign_changes": int(self.sign_changes.sum()),
+            "max_load": round(self.max_load, 3),
+        }
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Flat 1 kHz columns; the tick and load-cell series are held to the 1 kHz grid."""
+        cols = {"t_s": self.t}
+        for j, name in enumerate(("ex_m", "ey_m", "ez_m", "erx_rad", "ery_rad", "erz_rad")):
+            cols[name] = self.pose_error[:, j]
+        for j in range(6):
+            cols[f"leg_{j + 1}_N"] = self.leg_forces[:, j]
+        held_meas = _hold(self.t_measured, self.t)
+        held_tick = _hold(self.t_tick, self.t)
+        for j, name in enumerate(("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")):
+            cols[name] = self.wrench[:, j]
+            cols[f"measured_{name}"] = self.measured[held_meas, j]
+        cols["preload_desired_N"] = self.preload_desired[held_tick]
+        cols["preload_N"] = self.preload[held_tick]
+        return cols
+
+
+def _hold(times: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Index of the latest sample of ``times`` at or before each of ``at``."""
+    return np.clip(np.searchsorted(times, at + 1e-12, side="right") - 1, 0, len(times) - 1)
+
+
+def plant_platform(platform: Platform, preload: str, dead_mass: float) -> Platform:
+    """The platform the legs carry: a massless redundant leg (its masses are in Eqs. 19-21)
+    and, under ``dmp``, the dead mass at the platform's centre of gravity."""
+    if not platform.platform_mass > 0:
+        raise InputError("platform_mass", platform.platform_mass, "must be positive")
+    legs = platform.leg
+    if legs.cylinder_mass < 0 or legs.piston_mass < 0:
+        raise InputError("leg mass", (legs.cylinder_mass, legs.piston_mass), "must not be negative")
+    massless = LegInertia(
+        cylinder_mass=0.0,
+        cylinder_com=platform.redundant_leg.cylinder_com,
+        cylinder_inertia=np.zeros(3),
+        piston_mass=0.0,
+        piston_com=platform.redundant_leg.piston_com,
+        piston_inertia=np.zeros(3),
+    )
+    out = replace(platform, redundant_leg=massless)
+    if preload == "dmp":
+        g = float(np.linalg.norm(platform.gravity))
+        if dead_mass > 0 and g == 0:
+            raise InputError("dead_mass", dead_mass, "a dead mass needs gravity")
+        out = replace(out, platform_mass=platform.platform_mass + (dead_mass / g if g else 0.0))
+    return out
+
+
+@dataclass(frozen=True)
+class _Start:
+    """The static equilibrium at home the run starts from."""
+
+    state: np.ndarray
+    offsets: np.ndarray
+    forces: np.ndarray
+    preload: float
+
+
+def simulate_experiment(
+    platform: Platform,
+    case: LoadCase,
+    preload: str = "apc",
+    settings: ExperimentSettings | None = None,
+    strategy: Strategy | None = None,
+    progress=None,
+) -> ExperimentRun:
+    """Run ``case`` closed loop with the ``dmp`` or ``apc`` preload (module docstring).
+
+    ``strategy`` overrides ``settings.strategy`` (a loaded plugin with its options).
+    Raises :class:`InputError` before running for bad parameters, unstable servo gains, or
+    a plant step too coarse for the stiffest mode.
+    """
+    settings = settings or ExperimentSettings()
+    if preload not in PRELOADS:
+        raise InputError("preload", preload, f"must be one of {', '.join(PRELOADS)}")
+    plant = plant_platform(platform, preload, settings.dead_mass)
+    dynamics = ReducedDynamics(plant)
+    env = StiffEnvironment.from_edge(plant, list(settings.specimen_stiffness))
+    damping = env.stiffness * settings.specimen_damping_time
+    limits = experiment_limits(platform)
+    apc = preload == "apc"
+    if apc:
+        strategy = strategy or load_strategy(settings.strategy)
+        red_params = settings.redundant or redundant_params(plant)
+    leg, servo = settings.leg, settings.servo
+    params = pack_params(leg, servo)
+
+    tick, ms = settings.tick, 1e-3
+    per_tick = round(tick / ms)
+    n_settle = round(settings.settle / tick)
+    n_ticks = n_settle + math.ceil(case.duration / tick - 1e-9)
+    t0 = -n_settle * tick
+    # Desired states on the 1 kHz grid (the kinematics loop), from the start to one
+    # sample past the end; before t = 0 the haversine holds home at rest.
+    t_ms = t0 + ms * np.arange(n_ticks * per_tick + 1)
+    pose_d, twist_d, accel_d = platform_trajectory(plant, case, np.maximum(t_ms, 0.0))
+    geo_d = leg_geometry(plant, pose_d)
+    lengths_d = np.ascontiguousarray(geo_d.lengths[:, :6])
+    motion_d = leg_motion(geo_d, twist_d, accel_d)
+    rates_d = np.ascontiguousarray(motion_d.rates[:, :6])
+
+    home = leg_geometry(plant, plant.home)
+    M0, h0 = dynamics(plant.home, np.zeros(6))
+    J_home = home.jacobian[0]
+    _check_time_step(M0, J_home[:6], leg, servo, env.stiffness)
+
+    if apc:
+        tick_idx = np.arange(n_ticks) * per_tick
+        model = make_model(settings.model, plant)
+        zero = np.zeros((n_ticks, 6))
+        base = model.affine(pose_d[tick_idx], twist_d[tick_idx], accel_d[tick_idx], zero)
+        # Every model is affine in the wrench: its map is read off unit wrenches once.
+        wrench_map = np.stack(
+            [
+                model.affine(pose_d[tick_idx], twist_d[tick_idx], accel_d[tick_idx], np.eye(6)[j]).a
+                - base.a
+                for j in range(6)
+            ],
+            axis=-1,
+        )
+        l7_home = home.lengths[0, 6]
+        first = strategy.solve(PreloadProblem(base.a[0], base.B[0], limits, None, "auto"))
+        preload0 = float(first.preload[0])
+        sign = "compression" if first.leg_forces.sum() >= 0 else "tension"
+        loop = RedundantLegLoop(red_params, tick=tick, inner_steps=10, initial_preload=preload0)
+    else:
+        preload0 = 0.0
+
+    start = _equilibrium(h0, J_home, preload0, home.lengths[0, :6], params, leg)
+    _check_servo(start, params, J_home, home.lengths[0, :6], M0, h0, env, damping, plant)
+
+    rng = np.random.default_rng(settings.seed)
+    noise = np.asarray(settings.noise, dtype=float)
+    s = start.state.copy()
+    offsets = start.offsets
+    last_sign = np.sign(start.forces)
+    sign_changes = np.zeros(6, dtype=np.int64)
+    min_abs = np.array([np.inf])
+    n_ms = n_ticks * per_tick
+    rec_dx = np.empty((n_ms, 6))
+    rec_force = np.empty((n_ms, 6))
+    rec_wrench = np.empty((n_ms, 6))
+    anchors_t = np.empty((n_ticks, 3))
+    anchors_R = np.empty((n_ticks, 3, 3))
+    per_sample = round(tick * settings.load_cell_rate)
+    sample_ms = [(k + 1) * per_tick // per_sample - 1 for k in range(per_sample)]
+    measured = np.empty((n_ticks * per_sample, 6))
+    preload_desired = np.zeros(n_ticks)
+    preload_actual = np.zeros(n_ticks)
+    latest = rng.uniform(-1.0, 1.0, 6) * noise
+    f7 = preload0
+    previous = np.array([preload0])
+
+    pose_a = plant.home.copy()
+    R_a = home.R[0].copy()
+    R_home = home.R[0]
+    r_e = plant.interaction_point
+    for k in range(n_ticks):
+        if k == n_settle:
+            sign_changes[:] = 0
+            min_abs[0] = np.inf
+        geo = leg_geometry(plant, pose_a)
+        J = geo.jacobian[0]
+        twist = s[TWIST : TWIST + 6].copy()
+        M, h = dynamics(pose_a, twist)
+        held = HeldTick(
+            inv_mass=np.linalg.inv(M),
+            bias=h,
+            jacobian=np.ascontiguousarray(J[:6]),
+            lengths=geo.lengths[0, :6].copy(),
+            redundant_row=J[6].copy(),
+            spec_wrench=_specimen_wrench(env, pose_a[:3], R_a, R_home),
+            spec_stiffness=env.stiffness,
+            spec_damping=damping,
+            arm=R_a @ r_e,
+        )
+        f7_start = f7
+        if apc:
+            j = k * per_tick
+            a = base.a[k] + wrench_map[k] @ latest
+            solution = strategy.solve(PreloadProblem(a, base.B[k], limits, previous, sign))
+            previous = solution.preload
+            preload_desired[k] = float(solution.preload[0])
+            x_s = geo.lengths[0, 6] - l7_home
+            measured_f7 = red_params.stiffness_estimate * (loop.plant.x_b - loop.plant.x_s)
+            f7 = loop.step(
+                preload_desired[k],
+                geo_d.lengths[j, 6] - l7_home,
+                x_s,
+                float(J[6] @ twist),
+                float(motion_d.accelerations[j, 6]),
+                measured_f7,
+            )
+        preload_actual[k] = f7
+        anchors_t[k] = pose_a[:3]
+        anchors_R[k] = R_a
+        sl = slice(k * per_tick, (k + 1) * per_tick)
+        advance_tick(
+            s,
+            params,
+            offsets,
+            lengths_d[sl],
+            rates_d[sl],
+            f7_start,
+            f7,
+            held_vector(held),
+            held.inv_mass,
+            held.jacobian,
+            held.lengths,
+            last_sign,
+            sign_changes,
+            min_abs,
+            rec_dx[sl],
+            rec_force[sl],
+            rec_wrench[sl],
+        )
+        for n, m in enumerate(sample_ms):
+            latest = rec_wrench[sl][m] + rng.uniform(-1.0, 1.0, 6) * noise
+            measured[k * per_sample + n] = latest
+        dx = s[DX : DX + 6]
+        pose_a = pose_a.copy()
+        pose_a[:3] += dx[:3]
+        R_a = _rotvec_matrix(dx[3:]) @ R_a
+        pose_a[3:] = rotation_angles(R_a)
+        dx[:] = 0.0
+        if progress is not None:
+            progress(k + 1, n_ticks)
+
+    # Actual pose at each 1 kHz record: its tick's anchor plus the increment.
+    owner = np.repeat(np.arange(n_ticks), per_tick)
+    t_act = anchors_t[owner] + rec_dx[:, :3]
+    R_act = Rotation.from_rotvec(rec_dx[:, 3:]).as_matrix() @ anchors_R[owner]
+    R_des = geo_d.R[1:]
+    error = np.concatenate(
+        [
+            t_act - pose_d[1:, :3],
+            Rotation.from_matrix(R_act @ np.swapaxes(R_des, 1, 2)).as_rotvec(),
+        ],
+        axis=1,
+    )
+    keep = slice(n_settle * per_tick, None)
+    t_rec = t_ms[1:]
+    t_meas = np.concatenate(
+        [t0 + k * tick + (np.array(sample_ms) + 1) * ms for k in range(n_ticks)]
+    )
+    kept_meas = t_meas >= -1e-12
+    t_tick = t0 + tick * np.arange(n_ticks)
+    kept_tick = t_tick >= -1e-12
+    return ExperimentRun(
+        case=case.name,
+        preload_method=preload,
+        axis=case.axis,
+        t=t_rec[keep],
+        pose_error=error[keep],
+        leg_forces=rec_force[keep],
+        wrench=rec_wrench[keep],
+        t_measured=t_meas[kept_meas],
+        measured=measured[kept_meas],
+        t_tick=t_tick[kept_tick],
+        preload_desired=preload_desired[kept_tick],
+        preload=preload_actual[kept_tick],
+        sign_changes=sign_changes.copy(),
+        min_abs_leg_force=float(min_abs[0]),
+        threshold=limits.threshold,
+    )
+
+
+def _specimen_wrench(
+    env: StiffEnvironment, t: np.ndarray, R: np.ndarray, R_home: np.ndarray
+) -> np.ndarray:
+    """:meth:`StiffEnvironment.wrench` for one pose given by its rotation matrix, without
+    the batch machinery (it runs every tick)."""
+    p = env.platform
+    dp = t + R @ p.interaction_point - (p.home[:3] + R_home @ p.interaction_point)
+    return -np.concatenate([dp, _matrix_rotvec(R @ R_home.T)]) * env.stiffness
+
+
+def _matrix_rotvec(R: np.ndarray) -> np.ndarray:
+    """The rotation vector of a rotation matrix (angles well below 180 deg)."""
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    s = 0.5 * math.sqrt(float(axis @ axis))
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    angle = math.atan2(s, c)
+    return axis * (0.5 if s < 1e-12 else 0.5 * angle / s)
+
+
+def _rotvec_matrix(phi: np.ndarray) -> np.ndarray:
+    """Rodrigues: the rotation matrix of a rotation vector (3,)."""
+    angle = math.sqrt(float(phi @ phi))
+    K = np.array([[0.0, -phi[2], phi[1]], [phi[2], 0.0, -phi[0]], [-phi[1], phi[0], 0.0]])
+    if angle < 1e-12:
+        return np.eye(3) + K
+    return np.eye(3) + math.sin(angle) / angle * K + (1.0 - math.cos(angle)) / angle**2 * (K @ K)
+
+
+def _equilibrium(
+    h: np.ndarray,
+    J: np.ndarray,
+    preload: float,
+    lengths: np.ndarray,
+    params: np.ndarray,
+    leg: BallscrewParams,
+) -> _Start:
+    """Rest at home: leg forces from ``J_6^T f = h - J_7^T f_7`` (the specimen is unloaded
+    there), each nut pressed into its flank by ``f / k_s``, the inner integrators holding
+    the screw torque ``L f``."""
+    forces = np.linalg.solve(J[:6].T, h - J[6] * preload)
+    if np.any(forces == 0.0):
+        raise InputError("leg forces at home", forces.tolist(), "a leg is unloaded at rest")
+    offsets = lengths + forces / leg.stiffness + np.sign(forces) * 0.5 * leg.backlash
+    s = np.zeros(STATE_SIZE)
+    s[INNER_I : INNER_I + 6] = leg.lead * forces / params[P_KIV]
+    return _Start(state=s, offsets=offsets, forces=forces, preload=preload)
+
+
+def stiffest_mode(
+    M: np.ndarray, J6: np.ndarray, leg: BallscrewParams, specimen: np.ndarray
+) -> tuple[float, str]:
+    """The fastest natural frequency (rad/s) of the plant in contact, and what it is: the
+    platform on its six legs and the specimen, or a rotor on its screw's compliance."""
+    K = leg.stiffness * J6.T @ J6 + np.diag(specimen)
+    platform = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(M, K)).real)))
+    rotor = math.sqrt(leg.stiffness * leg.lead**2 / leg.motor_inertia)
+    if platform >= rotor:
+        return platform, "platform on its legs"
+    return rotor, "rotor on the screw compliance"
+
+
+def _check_time_step(
+    M: np.ndarray, J6: np.ndarray, leg: BallscrewParams, servo: ServoGains, specimen
+) -> None:
+    # Semi-implicit Euler is stable to omega dt = 2; a quarter of that keeps the stiffest
+    # mode's frequency within 1 %.
+    omega, what = stiffest_mode(M, J6, leg, specimen)
+    if omega * servo.plant_step > 0.5:
+        raise InputError(
+            "plant step (1 / (rate * substeps))",
+            servo.plant_step,
+            f"too coarse for the stiffest mode ({what}, {omega / (2 * np.pi):.0f} Hz): "
+            f"need <= {0.5 / omega:.3g} s",
+        )
+
+
+def _check_servo(start, params, J, lengths, M, h, env, damping, plant) -> None:
+    """Refuse servo gains whose closed loop, linearised about the rest state in contact
+    (Coulomb friction off: it only dissipates), has a pole on or outside the unit circle;
+    the linear map is the kernel's own control period, read off by differences."""
+    p = params.copy()
+    p[P_COULOMB] = 0.0
+    held = HeldTick(
+        inv_mass=np.linalg.inv(M),
+        bias=h,
+        jacobian=np.ascontiguousarray(J[:6]),
+        lengths=lengths.copy(),
+        redundant_row=J[6].copy(),
+        spec_wrench=np.zeros(6),
+        spec_stiffness=env.stiffness,
+        spec_damping=damping,
+        arm=plant.interaction_point.copy(),
+    )
+    vec = held_vector(held)
+    rates = np.zeros(6)
+
+    def sample(state):
+        out = state.copy()
+        control_sample(
+            out,
+            p,
+            start.offsets,
+            lengths,
+            rates,
+            start.preload,
+            vec,
+            held.inv_mass,
+            held.jacobian,
+            held.lengths,
+        )
+        return out
+
+    n = STATE_SIZE - 6  # the held torque is recomputed every sample: no state
+    A = np.empty((n, n))
+    # Small enough to keep every leg in contact, large enough to stay above rounding.
+    eps = 1e-7
+    for j in range(n):
+        up, down = start.state.copy(), start.state.copy()
+        up[j] += eps
+        down[j] -= eps
+        A[:, j] = (sample(up) - sample(down))[:n] / (2 * eps)
+    radius = float(np.max(np.abs(np.linalg.eigvals(A))))
+    if not radius < 1.0:
+        gains = tuple(float(v) for v in params[P_KPO : P_KPO + 4])
+        raise InputError(
+            "servo gains (position kp, ki, velocity kp, ki)",
+            gains,
+            f"closed loop unstable at {1.0 / params[P_PERIOD]:g} Hz: pole |z| = {radius:.6f} >= 1",
+        )

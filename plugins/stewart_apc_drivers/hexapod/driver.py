@@ -16,18 +16,17 @@ from stewart_apc.drivers.base import Driver, LifecycleState
 from stewart_apc.drivers.faults import (
     DeviceFault,
     DriveDisabled,
-    DriverFault,
     IdentityMismatch,
     ProtocolError,
 )
 from stewart_apc.errors import InputError
 from stewart_apc_drivers.epos2.settings import integer, positive, text
+from stewart_apc_drivers.hexapod.freshness import TelemetryFreshness
 from stewart_apc_drivers.hexapod.link import UdpLink
 from stewart_apc_drivers.hexapod.values import (
     ControllerHold,
     ControllerInfo,
     LegLengthCommand,
-    OutOfOrderTelemetry,
     PoseCommand,
     StaleTelemetry,
 )
@@ -77,29 +76,24 @@ class HexapodUdpDriver(Driver[Telemetry, LegLengthCommand | PoseCommand]):
         self._hold_timeout = positive(config, "hold_timeout_ms", self.name, default=50.0) * 1e-3
         self._link: UdpLink | None = None
         self.info: ControllerInfo | None = None
-        self._reset_counters()
+        self._fresh = TelemetryFreshness(self.name, self._stale_timeout, self._reorder_tolerance)
+        self._heartbeat = 0
 
     @property
     def counters(self) -> dict[str, int]:
         """Telemetry taken, lost (sequence gaps), reordered and malformed since configure."""
-        return {
-            "telemetry": self._taken,
-            "lost": self._lost,
-            "reordered": self._reordered,
-            "malformed": self._malformed,
-        }
-
-    def _reset_counters(self) -> None:
-        self._latest: Telemetry | None = None
-        self._received = 0.0
-        self._heartbeat = 0
-        self._taken = self._lost = self._reordered = self._malformed = 0
-        self._pending: DriverFault | None = None
+        return self._fresh.counters
 
     def _on_configure(self) -> None:
-        self._reset_counters()
+        self._fresh = TelemetryFreshness(self.name, self._stale_timeout, self._reorder_tolerance)
+        self._heartbeat = 0
         link = UdpLink(
-            self._host, self._port, self._timeout, self._retries, self._take, self._reject
+            self._host,
+            self._port,
+            self._timeout,
+            self._retries,
+            self._fresh.take,
+            self._fresh.reject,
         )
         try:
             self.info = self._identify(link)
@@ -152,12 +146,12 @@ class HexapodUdpDriver(Driver[Telemetry, LegLengthCommand | PoseCommand]):
         self._link.send(Setpoint(self._heartbeat, mode, True, tuple(values)))
 
     def _safe_command(self) -> LegLengthCommand:
-        return LegLengthCommand(self._latest.leg_lengths)
+        return LegLengthCommand(self._fresh.latest.leg_lengths)
 
     def _on_deactivate(self) -> None:
         self._heartbeat += 1
         self._link.send(
-            Setpoint(self._heartbeat, SetpointMode.LEGS, False, self._latest.leg_lengths)
+            Setpoint(self._heartbeat, SetpointMode.LEGS, False, self._fresh.latest.leg_lengths)
         )
         self._check(self._link.request(Command.DISABLE), "DISABLE")
 
@@ -186,56 +180,19 @@ class HexapodUdpDriver(Driver[Telemetry, LegLengthCommand | PoseCommand]):
         return response
 
     def _await_telemetry(self) -> None:
-        deadline = time.monotonic() + self._timeout * (self._retries + 1)
-        while self._latest is None:
+        window = self._timeout * (self._retries + 1)
+        deadline = time.monotonic() + window
+        while self._fresh.latest is None:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
-                raise StaleTelemetry(
-                    f"{self.name}: no telemetry within {self._timeout * (self._retries + 1)} s "
-                    "of configuring"
-                )
+                raise StaleTelemetry(f"{self.name}: no telemetry within {window} s of configuring")
             self._link.wait_readable(remaining)
             self._link.drain()
-            self._raise_pending()
+            self._fresh.raise_pending()
 
     def _newest(self) -> Telemetry:
         self._link.drain()
-        self._raise_pending()
-        age = time.monotonic() - self._received
-        if age > self._stale_timeout:
-            raise StaleTelemetry(
-                f"{self.name}: newest telemetry (#{self._latest.sequence}) is {age * 1e3:.1f} ms "
-                f"old, more than {self._stale_timeout * 1e3:.1f} ms"
-            )
-        return self._latest
-
-    def _raise_pending(self) -> None:
-        if self._pending is not None:
-            fault, self._pending = self._pending, None
-            raise fault
-
-    def _take(self, telemetry: Telemetry, received: float) -> None:
-        latest = self._latest
-        if latest is not None:
-            # Serial-number arithmetic, so that the 32-bit sequence may wrap.
-            ahead = (telemetry.sequence - latest.sequence) & 0xFFFFFFFF
-            if ahead == 0 or ahead >= 2**31:
-                self._reordered += 1
-                if self._reordered > self._reorder_tolerance and self._pending is None:
-                    self._pending = OutOfOrderTelemetry(
-                        f"{self.name}: telemetry #{telemetry.sequence} arrived after "
-                        f"#{latest.sequence} ({self._reordered} out of order, "
-                        f"{self._reorder_tolerance} tolerated)"
-                    )
-                return
-            self._lost += ahead - 1
-        self._taken += 1
-        self._latest, self._received = telemetry, received
-
-    def _reject(self, fault: DriverFault) -> None:
-        self._malformed += 1
-        if self._pending is None:
-            self._pending = fault
+        return self._fresh.newest()
 
 
 def _stroke(value: Any, field: str) -> tuple[float, float] | None:

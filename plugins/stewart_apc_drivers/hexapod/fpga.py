@@ -1,0 +1,259 @@
+"""``hexapod_fpga``: the hexapod interface on an NI FPGA target through ``nifpga``.
+
+The bitfile's front panel stands in for the UDP link: set-points and the heartbeat go to
+registers, telemetry comes back as fixed-length records on a target-to-host DMA FIFO, the
+identity is in registers. Which register or FIFO holds what is the ``map`` table of the
+rig TOML (names as the LabVIEW FPGA VI shows them), with scales from FPGA units to SI::
+
+    [drivers.hexapod]
+    driver = "hexapod_fpga"
+    bitfile = "hexapod.lvbitx"
+    resource = "RIO0"
+    [drivers.hexapod.map]
+    setpoints = "Leg Setpoints"        # array register, 6 elements
+    heartbeat = "Heartbeat"
+    enable = "Enable"
+    vendor_id = "Vendor ID"
+    product_code = "Product Code"
+    telemetry_fifo = "Telemetry"
+    telemetry = ["sequence", "heartbeat_echo", "state", "fault_bits",
+                 "leg1", "leg2", "leg3", "leg4", "leg5", "leg6",
+                 "fx", "fy", "fz", "mx", "my", "mz", "load_stud"]
+    length_scale = 1e-6                # m per FPGA unit (the legs in um)
+    force_scale = 1.0                  # N (and N m) per FPGA unit
+
+``nifpga`` (the optional extra ``stewart-apc[nifpga]``) is imported only when a session is
+opened, so the rest of the package never needs it; :class:`HexapodFpgaDriver` takes a
+``session_factory`` with the shape of ``nifpga.Session`` for tests.
+"""
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from stewart_apc.drivers.base import Driver, LifecycleState
+from stewart_apc.drivers.faults import (
+    ConnectionLost,
+    DeviceFault,
+    IdentityMismatch,
+    ProtocolError,
+)
+from stewart_apc.errors import InputError
+from stewart_apc_drivers.epos2.settings import integer, positive, text
+from stewart_apc_drivers.hexapod.driver import FAULTS, VENDOR_ID
+from stewart_apc_drivers.hexapod.freshness import TelemetryFreshness
+from stewart_apc_drivers.hexapod.values import ControllerHold, LegLengthCommand
+from stewart_apc_drivers.hexapod.wire import ControllerState, Telemetry, describe_faults
+
+TELEMETRY_FIELDS = (
+    "sequence",
+    "heartbeat_echo",
+    "state",
+    "fault_bits",
+    *(f"leg{i}" for i in range(1, 7)),
+    "fx",
+    "fy",
+    "fz",
+    "mx",
+    "my",
+    "mz",
+    "load_stud",
+)
+REGISTER_KEYS = ("setpoints", "heartbeat", "enable", "vendor_id", "product_code")
+
+
+@dataclass(frozen=True, slots=True)
+class RegisterMap:
+    """Where each field of the interface lives on the bitfile, and the unit scales."""
+
+    setpoints: str
+    heartbeat: str
+    enable: str
+    vendor_id: str
+    product_code: str
+    telemetry_fifo: str
+    telemetry: tuple[str, ...]
+    length_scale: float
+    force_scale: float
+
+    def record(self, values) -> dict[str, float]:
+        """One FIFO record as field name to raw value."""
+        return dict(zip(self.telemetry, values, strict=True))
+
+    def telemetry_of(self, values) -> Telemetry:
+        """A FIFO record in FPGA units to telemetry in SI."""
+        r = self.record(values)
+        length, force = self.length_scale, self.force_scale
+        return Telemetry(
+            sequence=int(r["sequence"]) & 0xFFFFFFFF,
+            timestamp=0,
+            heartbeat_echo=int(r["heartbeat_echo"]),
+            state=ControllerState(int(r["state"])),
+            fault_bits=int(r["fault_bits"]),
+            leg_lengths=tuple(r[f"leg{i}"] * length for i in range(1, 7)),
+            wrench=tuple(r[k] * force for k in ("fx", "fy", "fz", "mx", "my", "mz")),
+            load_stud=r["load_stud"] * force,
+        )
+
+    def setpoint_units(self, lengths: tuple[float, ...]) -> list[int]:
+        """Leg lengths (m) to the integers the set-point register takes."""
+        return [round(v / self.length_scale) for v in lengths]
+
+
+def parse_map(table: Any, prefix: str) -> RegisterMap:
+    if not isinstance(table, Mapping):
+        raise InputError(prefix, table, "must be a table naming registers and FIFOs")
+    names = {}
+    for key in (*REGISTER_KEYS, "telemetry_fifo"):
+        names[key] = text(table, key, prefix)
+    fields = table.get("telemetry", list(TELEMETRY_FIELDS))
+    if not isinstance(fields, list) or sorted(fields) != sorted(TELEMETRY_FIELDS):
+        raise InputError(
+            f"{prefix}.telemetry",
+            fields,
+            f"must list each of {', '.join(TELEMETRY_FIELDS)} once, in FIFO order",
+        )
+    return RegisterMap(
+        **names,
+        telemetry=tuple(fields),
+        length_scale=positive(table, "length_scale", prefix, default=1e-6),
+        force_scale=positive(table, "force_scale", prefix, default=1.0),
+    )
+
+
+def nifpga_session(bitfile: str, resource: str):
+    import nifpga  # the optional extra; only an FPGA rig needs it
+
+    return nifpga.Session(bitfile=bitfile, resource=resource)
+
+
+class HexapodFpgaDriver(Driver[Telemetry, LegLengthCommand]):
+    """The hexapod on an FPGA target: ``bitfile``, ``resource``, ``map`` (see module).
+
+    Optional: ``stale_timeout`` (s, 0.05), ``reorder_tolerance`` (0), ``vendor_id``,
+    ``product_code``. Leg-length set-points only: the bitfile closes the leg loops.
+    """
+
+    name = "hexapod_fpga"
+
+    def __init__(
+        self,
+        config: Mapping[str, Any],
+        session_factory: Callable[[str, str], Any] = nifpga_session,
+    ):
+        super().__init__(config)
+        self._bitfile = text(config, "bitfile", self.name)
+        self._resource = text(config, "resource", self.name)
+        self.map = parse_map(config.get("map"), f"{self.name}.map")
+        self._stale_timeout = positive(config, "stale_timeout", self.name, default=0.05)
+        self._reorder_tolerance = integer(config, "reorder_tolerance", self.name, default=0, low=0)
+        self._vendor_id = integer(config, "vendor_id", self.name, default=VENDOR_ID, low=0)
+        self._product_code = (
+            integer(config, "product_code", self.name, low=0) if "product_code" in config else None
+        )
+        self._factory = session_factory
+        self._session = None
+        self._fresh = TelemetryFreshness(self.name, self._stale_timeout, self._reorder_tolerance)
+        self._heartbeat = 0
+
+    @property
+    def counters(self) -> dict[str, int]:
+        return self._fresh.counters
+
+    def _on_configure(self) -> None:
+        try:
+            session = self._factory(self._bitfile, self._resource)
+        except Exception as error:  # nifpga raises its own error types per status code
+            raise ConnectionLost(
+                f"{self.name}: cannot open {self._bitfile} on {self._resource}: {error}"
+            ) from error
+        try:
+            self._check_identity(session)
+            self._session = session
+            self._fresh = TelemetryFreshness(
+                self.name, self._stale_timeout, self._reorder_tolerance
+            )
+            self._register(self.map.enable).write(False)
+            self._fifo().start()
+            self._await_telemetry()
+        except BaseException:
+            self._session = None
+            session.close()
+            raise
+
+    def _on_activate(self) -> None:
+        self._on_write(self._safe_command())
+        self._register(self.map.enable).write(True)
+
+    def _on_read(self) -> Telemetry:
+        self._drain()
+        telemetry = self._fresh.newest()
+        if telemetry.fault_bits & FAULTS:
+            raise DeviceFault(
+                telemetry.fault_bits, describe_faults(telemetry.fault_bits), telemetry.state, ()
+            )
+        if self._state is LifecycleState.ACTIVE and telemetry.state is not ControllerState.ENABLED:
+            raise ControllerHold(f"{self.name}: target is {telemetry.state.name}")
+        return telemetry
+
+    def _on_write(self, command: LegLengthCommand) -> None:
+        if not isinstance(command, LegLengthCommand):
+            raise InputError("command", command, "the FPGA target takes leg lengths only")
+        if len(command.lengths) != 6 or not all(math.isfinite(v) for v in command.lengths):
+            raise InputError("command", command.lengths, "expected six finite leg lengths")
+        self._register(self.map.setpoints).write(self.map.setpoint_units(command.lengths))
+        self._heartbeat = (self._heartbeat + 1) & 0xFFFFFFFF
+        self._register(self.map.heartbeat).write(self._heartbeat)
+
+    def _safe_command(self) -> LegLengthCommand:
+        return LegLengthCommand(self._fresh.latest.leg_lengths)
+
+    def _on_deactivate(self) -> None:
+        self._on_write(self._safe_command())
+        self._register(self.map.enable).write(False)
+
+    def _on_close(self) -> None:
+        self._fifo().stop()
+        self._session.close()
+
+    def _register(self, name: str, session=None):
+        registers = (session or self._session).registers
+        if name not in registers:
+            raise ProtocolError(f"{self.name}: the bitfile has no register {name!r}")
+        return registers[name]
+
+    def _fifo(self):
+        fifos = self._session.fifos
+        if self.map.telemetry_fifo not in fifos:
+            raise ProtocolError(f"{self.name}: the bitfile has no FIFO {self.map.telemetry_fifo!r}")
+        return fifos[self.map.telemetry_fifo]
+
+    def _check_identity(self, session) -> None:
+        vendor = int(self._register(self.map.vendor_id, session).read())
+        if vendor != self._vendor_id:
+            raise IdentityMismatch("FPGA vendor ID register", self._vendor_id, vendor)
+        if self._product_code is not None:
+            product = int(self._register(self.map.product_code, session).read())
+            if product != self._product_code:
+                raise IdentityMismatch("FPGA product code register", self._product_code, product)
+
+    def _drain(self) -> None:
+        fifo, width = self._fifo(), len(self.map.telemetry)
+        # A zero-element read with no timeout tells how many elements are waiting.
+        waiting = fifo.read(0, timeout_ms=0).elements_remaining
+        whole = waiting - waiting % width
+        if not whole:
+            return
+        data = fifo.read(whole, timeout_ms=0).data
+        received = time.monotonic()
+        for start in range(0, whole, width):
+            self._fresh.take(self.map.telemetry_of(data[start : start + width]), received)
+
+    def _await_telemetry(self) -> None:
+        deadline = time.monotonic() + 10 * self._stale_timeout
+        while self._fresh.latest is None and time.monotonic() < deadline:
+            self._drain()
+            time.sleep(0.001)
+        self._fresh.newest()

@@ -1,0 +1,192 @@
+r"""``loadcell_serial``: the six-axis wrench from a streaming load-cell amplifier.
+
+Each frame's six counts :math:`c` become the wrench through the calibration matrix and the
+tare offset,
+
+.. math:: w = C c - w_0 ,
+
+with :math:`C` (6x6, N and N m per count) from the amplifier's calibration sheet and
+:math:`w_0` the mean of ``tare_samples`` frames taken at :meth:`activate` (or by writing a
+:class:`Tare`). The driver is a sensor: the runtime reads it while inactive, and reading
+never blocks: it drains what the port holds and keeps the newest frame. No good frame
+within ``stall_timeout`` raises :class:`SensorStalled`; more than ``max_bad_frames``
+malformed frames in a row raise the parser's typed fault.
+"""
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import serial
+
+from stewart_apc.drivers.base import Driver
+from stewart_apc.drivers.faults import CommunicationTimeout, ConnectionLost
+from stewart_apc.errors import InputError
+from stewart_apc_drivers.epos2.settings import integer, positive, text
+from stewart_apc_drivers.loadcell.frames import FrameLayout, FrameParser, parse_layout
+
+
+class SensorStalled(CommunicationTimeout):
+    """The sensor sent no good frame within its stall timeout."""
+
+
+@dataclass(frozen=True, slots=True)
+class WrenchReading:
+    """The newest frame: ``time`` (``time.monotonic()`` at arrival), ``wrench`` (Fx Fy Fz
+    in N, Mx My Mz in N m, tare removed), ``frames`` good frames since configure."""
+
+    time: float
+    wrench: tuple[float, ...]
+    frames: int
+
+
+@dataclass(frozen=True, slots=True)
+class Tare:
+    """Zero the wrench on the mean of the next ``samples`` frames; 0 keeps the offset."""
+
+    samples: int
+
+
+class LoadCellDriver(Driver[WrenchReading, Tare]):
+    """A load cell on ``port``: ``layout`` (see :mod:`.frames`), ``calibration`` (6x6,
+    N or N m per count) or ``scale`` (its diagonal), ``baudrate`` (115200),
+    ``stall_timeout`` (s, 0.05), ``max_bad_frames`` (3), ``tare_samples`` (20)."""
+
+    name = "loadcell_serial"
+
+    def __init__(self, config: Mapping[str, Any]):
+        super().__init__(config)
+        self._port = text(config, "port", self.name)
+        self._baudrate = integer(config, "baudrate", self.name, default=115200, low=1)
+        self._stall_timeout = positive(config, "stall_timeout", self.name, default=0.05)
+        self._max_bad = integer(config, "max_bad_frames", self.name, default=3, low=0)
+        self._tare_samples = integer(config, "tare_samples", self.name, default=20, low=1)
+        layout = config.get("layout", {})
+        if not isinstance(layout, Mapping):
+            raise InputError(f"{self.name}.layout", layout, "must be a table")
+        self.layout: FrameLayout = parse_layout(layout, f"{self.name}.layout")
+        self.calibration = calibration_matrix(config, self.name)
+        self._serial: serial.Serial | None = None
+        self._parser: FrameParser | None = None
+        self._offset = np.zeros(6)
+        self._latest: WrenchReading | None = None
+        self._counts = np.zeros(6)
+        self._frames = 0
+        self._bad_run = 0
+
+    def _on_configure(self) -> None:
+        try:
+            self._serial = serial.Serial(self._port, self._baudrate, timeout=0)
+        except (serial.SerialException, OSError) as error:
+            raise ConnectionLost(f"{self.name}: cannot open {self._port}: {error}") from error
+        self._serial.reset_input_buffer()  # frames queued before we listened are old
+        self._parser = FrameParser(self.layout)
+        self._frames = self._bad_run = 0
+        self._latest = None
+        try:
+            # The first good frame is the identity check: the stream matches the layout.
+            self._wait_for_frames(1, configuring=True)
+        except BaseException:
+            self._serial.close()
+            raise
+
+    def _on_activate(self) -> None:
+        self._tare(self._tare_samples)
+
+    def _on_read(self) -> WrenchReading:
+        self._drain()
+        age = time.monotonic() - self._latest.time
+        if age > self._stall_timeout:
+            raise SensorStalled(
+                f"{self.name}: no good frame for {age * 1e3:.0f} ms "
+                f"(stall timeout {self._stall_timeout * 1e3:.0f} ms)"
+            )
+        return self._latest
+
+    def _on_write(self, command: Tare) -> None:
+        self._tare(command.samples)
+
+    def _safe_command(self) -> Tare:
+        return Tare(0)
+
+    def _on_deactivate(self) -> None:
+        """A sensor has nothing to disable."""
+
+    def _on_close(self) -> None:
+        self._serial.close()
+
+    def _tare(self, samples: int) -> None:
+        if samples <= 0:
+            return
+        counts = self._wait_for_frames(samples, configuring=False)
+        self._offset = self.calibration @ np.mean(counts, axis=0)
+        self._latest = self._reading(self._latest.time)
+
+    def _wait_for_frames(self, samples: int, configuring: bool) -> list[np.ndarray]:
+        taken: list[np.ndarray] = []
+        window = max(self._stall_timeout * 10, samples * 0.05)
+        deadline = time.monotonic() + window
+        while len(taken) < samples:
+            if time.monotonic() > deadline:
+                what = "matching the layout" if configuring else "to tare on"
+                raise SensorStalled(
+                    f"{self.name}: {len(taken)} of {samples} good frames {what} within "
+                    f"{window:.2f} s on {self._port}"
+                )
+            taken.extend(self._drain())
+            time.sleep(0.001)
+        return taken
+
+    def _drain(self) -> list[np.ndarray]:
+        try:
+            waiting = self._serial.in_waiting
+            data = self._serial.read(waiting) if waiting else b""
+        except (serial.SerialException, OSError) as error:
+            raise ConnectionLost(f"{self.name}: {self._port}: {error}") from error
+        if not data:
+            return []
+        bad_before = self._parser.bad
+        frames = self._parser.feed(data)
+        bad = self._parser.bad - bad_before
+        self._bad_run = bad if frames else self._bad_run + bad
+        if self._bad_run > self._max_bad:
+            raise self._parser.last_error
+        if not frames:
+            return []
+        now = time.monotonic()
+        self._frames += len(frames)
+        self._counts = np.asarray(frames[-1], dtype=float)
+        self._latest = self._reading(now)
+        return [np.asarray(f, dtype=float) for f in frames]
+
+    def _reading(self, arrived: float) -> WrenchReading:
+        wrench = self.calibration @ self._counts - self._offset
+        return WrenchReading(arrived, tuple(wrench.tolist()), self._frames)
+
+
+def calibration_matrix(config: Mapping[str, Any], prefix: str) -> np.ndarray:
+    """``calibration`` (6x6) or ``scale`` (6, the diagonal), in N or N m per count."""
+    if "calibration" in config:
+        value = config["calibration"]
+        try:
+            matrix = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            matrix = np.zeros(0)
+        if matrix.shape != (6, 6) or not np.all(np.isfinite(matrix)):
+            raise InputError(f"{prefix}.calibration", value, "expected a finite 6x6 matrix")
+        if abs(np.linalg.det(matrix)) < 1e-300 or np.linalg.cond(matrix) > 1e12:
+            raise InputError(f"{prefix}.calibration", value, "is singular")
+        return matrix
+    value = config.get("scale")
+    if (
+        not isinstance(value, list)
+        or len(value) != 6
+        or not all(isinstance(v, int | float) and math.isfinite(v) and v != 0 for v in value)
+    ):
+        raise InputError(
+            f"{prefix}.scale", value, "expected six non-zero numbers (N or N m per count)"
+        )
+    return np.diag(np.array(value, dtype=float))

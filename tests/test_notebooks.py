@@ -41,6 +41,16 @@ def check_force_control(s):
     assert 0.5 < s["bandwidth_hz"] < 3.0
 
 
+def check_meshcat_tour(s):
+    # At the optimum the weakest leg is on Eq. 18's edge (safe); 25 N less preload puts it in
+    # the danger zone; the initial 100 N leaves legs outside Eq. 1.
+    assert set(s["zones"]["optimum"]) == {"safe"}
+    assert s["zones"]["optimum - 25 N"].count("danger") == 1
+    assert "outside" in s["zones"]["initial"]
+    assert s["replay_zone_counts"]["safe"] == 6 * s["replay_frames"]
+    assert min(s["html_bytes"].values()) > 100_000
+
+
 def check_strategy_plugin(s):
     assert s["run_max_gap_N"] < 0.05
     assert s["violations"] == {"lowest-safe": 0, "interval": 0}
@@ -50,6 +60,7 @@ CHECKS = {
     "01_distribution_efficiency": check_distribution_efficiency,
     "02_preload_optimisation": check_preload_optimisation,
     "03_force_control": check_force_control,
+    "05_meshcat_tour": check_meshcat_tour,
     "06_writing_a_strategy_plugin": check_strategy_plugin,
 }
 

@@ -43,7 +43,7 @@ PRELOAD_ARROW_RGB = (0.55, 0.20, 0.80)
 FORCE_ARROW_RGB = (0.10, 0.30, 0.95)
 MOMENT_ARROW_RGB = (0.00, 0.65, 0.75)
 READOUT_HEIGHT = 0.06  # m per text line
-CAMERA_DIRECTION = np.array([0.62, -0.85, 0.42])  # from the target, per metre of scene size
+CAMERA_DIRECTION = np.array([0.85, -0.45, 0.4])  # from the target, per metre of scene size
 BACKGROUND = ([0.97, 0.97, 0.98], [0.80, 0.82, 0.86])  # top, bottom
 
 

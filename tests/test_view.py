@@ -1,0 +1,214 @@
+"""The meshcat view without a browser: the commands it sends, the zones behind the leg
+colours, arrows, the HTML export, log validation and the CLI's errors."""
+
+import base64
+import re
+import socket
+
+import numpy as np
+import pytest
+import umsgpack
+from meshcat.commands import SetAnimation, SetProperty
+
+from stewart_apc.cli import main
+from stewart_apc.description import load_platform
+from stewart_apc.dynamics import make_model
+from stewart_apc.errors import InputError
+from stewart_apc.viewer import (
+    ViewerServer,
+    Zone,
+    force_sign,
+    instant_frames,
+    leg_zones,
+    log_frames,
+    platform_scene,
+    view_model,
+)
+from stewart_apc.viewer.arrows import HEAD_LENGTH, arrow_matrices
+from stewart_apc.viewer.frames import LEG_COLUMNS, POSE_COLUMNS, WRENCH_COLUMNS
+
+pytestmark = pytest.mark.timeout(120)
+BODIES = "/meshcat/stewart/bodies"
+
+
+@pytest.fixture(scope="module")
+def upper_view():
+    return view_model(load_platform("paper-upper"))
+
+
+def scene_at(view, preload, wrench=(0.0,) * 6):
+    p = view.platform
+    return platform_scene(view, instant_frames(p, p.home, [preload], np.array(wrench)))
+
+
+def visible(scene, path):
+    shown = [
+        c.value
+        for c in scene.commands
+        if isinstance(c, SetProperty) and c.key == "visible" and c.path.lower() == path
+    ]
+    assert len(shown) == 1
+    return shown[0]
+
+
+def fake_log(platform, preloads, extra=None, drop=()):
+    """Columns of an optimisation log at the home pose, legs from Eq. 15."""
+    n = len(preloads)
+    pose = np.tile(platform.home, (n, 1))
+    f = make_model("static", platform).affine(pose, wrench=np.zeros((n, 6)))
+    legs = f.leg_forces(np.asarray(preloads, dtype=float)[:, None])
+    cols = {"t_s": np.arange(n) * 0.5}
+    cols.update({c: pose[:, j] for j, c in enumerate(POSE_COLUMNS)})
+    cols.update({c: np.zeros(n) for c in WRENCH_COLUMNS})
+    cols.update({c: legs[:, j] for j, c in enumerate(LEG_COLUMNS)})
+    cols["preload_1_N"] = np.asarray(preloads, dtype=float)
+    cols["status"] = np.array(["optimal"] * n)
+    cols.update(extra or {})
+    for name in drop:
+        del cols[name]
+    return cols
+
+
+def test_scene_sets_every_leg_body_and_arrow(platform):
+    view = view_model(platform)
+    paths = scene_at(view, 300.0 * np.sign(platform.limits.initial)).paths()
+    n = 6 + platform.n_redundant
+    for k in range(1, n + 1):
+        assert f"{BODIES}/leg{k}_piston_0" in paths
+        assert f"/meshcat/stewart/forces/leg{k}/shaft" in paths
+        assert f"/meshcat/stewart/forces/leg{k}/head" in paths
+    for k in range(1, 7):
+        for zone in Zone:
+            assert f"{BODIES}/leg{k}_cylinder_0/{zone.value}" in paths
+    assert f"{BODIES}/leg7_cylinder_0" in paths
+    assert {f"{BODIES}/platform_0", f"{BODIES}/base_0", "/meshcat/stewart/readout"} <= paths
+    assert {f"/meshcat/stewart/wrench/{w}/shaft" for w in ("force", "moment")} <= paths
+
+
+def test_upper_variant_shows_its_support_frame(upper_view):
+    paths = scene_at(upper_view, 300.0).paths()
+    # the base disc, two posts, the beam and the block that holds the redundant base joint
+    assert {f"{BODIES}/base_{i}" for i in range(5)} <= paths
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_zone_boundaries_belong_to_the_inner_zone(sign, upper):
+    lim = upper.limits
+    lo, hi, m = lim.threshold, lim.max_force, lim.margin
+    forces = np.array([lo - 1e-9, lo, lo + m - 1e-9, lo + m, hi - m, hi - m + 1e-9, hi, hi + 1e-9])
+    expected = ["outside", "danger", "danger", "safe", "safe", "danger", "danger", "outside"]
+    assert [z.value for z in leg_zones(sign * forces, lim, sign)] == expected
+
+
+def test_wrong_sign_is_outside_however_large(upper):
+    assert leg_zones(np.array([-500.0, 500.0]), upper.limits, 1.0).tolist() == [
+        Zone.OUTSIDE,
+        Zone.SAFE,
+    ]
+    assert force_sign(np.array([-100.0, -90.0, 5.0])) == -1.0
+
+
+def test_leg_colour_follows_the_preload(upper_view):
+    # the home pose under gravity alone leaves legs 1-6 just below the threshold of 70 N
+    path = f"{BODIES}/leg1_cylinder_0"
+    loose, preloaded = scene_at(upper_view, 0.0), scene_at(upper_view, 300.0)
+    assert visible(loose, f"{path}/outside") and not visible(loose, f"{path}/safe")
+    assert visible(preloaded, f"{path}/safe") and not visible(preloaded, f"{path}/outside")
+    assert not visible(preloaded, f"{path}/danger")
+
+
+def test_arrow_reaches_from_origin_to_origin_plus_vector():
+    origin = np.array([[0.1, 0.2, 0.3], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    vector = np.array([[0.0, 0.3, 0.4], [0.0, 0.0, -0.02], [0.0, 0.0, 0.0]])
+    M = arrow_matrices(origin, vector)
+    # the head is a unit-y cone of HEAD_LENGTH centred on its matrix, axis the matrix's y
+    tip = M["head"][:, :3, 3] + 0.5 * HEAD_LENGTH * M["head"][:, :3, 1]
+    np.testing.assert_allclose(tip[:2], (origin + vector)[:2], atol=1e-9)
+    shaft_length = np.linalg.norm(M["shaft"][:, :3, 1], axis=-1)
+    np.testing.assert_allclose(shaft_length[0], 0.5 - HEAD_LENGTH)
+    head_length = HEAD_LENGTH * np.linalg.norm(M["head"][:, :3, 1], axis=-1)
+    # shorter than its head: the head shrinks; a zero vector: the arrow vanishes
+    np.testing.assert_allclose(head_length[1], 0.02)
+    assert shaft_length[1] < 1e-5 and head_length[2] < 1e-5
+
+
+def test_replay_is_an_animation_at_the_logs_speed(upper):
+    view = view_model(upper)
+    frames = log_frames(upper, fake_log(upper, [0.0, 150.0, 300.0, 150.0]), "fake.csv")
+    scene = platform_scene(view, frames)
+    (animation,) = [c.animation for c in scene.commands if isinstance(c, SetAnimation)]
+    clips = {path.lower(): clip for path, clip in animation.clips.items()}
+    track = clips[f"{BODIES}/leg1_cylinder_0/safe"].tracks["visible"]
+    assert track.values == [False, True, True, True]
+    duration = track.frames[-1] / clips[f"{BODIES}/leg1_cylinder_0/safe"].fps
+    assert duration == pytest.approx(frames.t[-1] - frames.t[0])
+    assert len(clips[f"{BODIES}/platform_0"].tracks["position"].values) == 4
+
+
+def test_log_is_subsampled_to_at_most_max_frames_keeping_both_ends(upper):
+    frames = log_frames(upper, fake_log(upper, np.linspace(0, 300, 1001)), "x", max_frames=50)
+    assert len(frames) == 50
+    assert frames.t[0] == 0.0 and frames.t[-1] == 500.0
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"extra": {"preload_2_N": np.zeros(3)}}, "preload_2_N for 2 legs"),
+        ({"extra": {"leg_7_N": np.zeros(3)}}, "leg_7_N for 7 legs"),
+        ({"drop": ("leg_3_N",)}, "missing columns leg_3_N"),
+        ({"drop": ("preload_1_N",)}, "missing columns preload_1_N"),
+        ({"extra": {"Fx_N": np.array([0.0, np.nan, 0.0])}}, "Fx_N has NaN"),
+        ({"extra": {"t_s": np.array([0.0, 1.0, 1.0])}}, "not strictly increasing"),
+        ({"extra": {"z_m": np.full(3, 0.1)}}, "do not fit platform paper-upper"),
+        ({"extra": {"x_m": np.array(["a", "b", "c"])}}, "x_m is not numeric"),
+    ],
+)
+def test_log_that_does_not_fit_the_platform_is_refused(upper, change, message):
+    with pytest.raises(InputError, match=message):
+        log_frames(upper, fake_log(upper, [0.0, 100.0, 200.0], **change), "bad.csv")
+
+
+def test_cli_names_a_mismatched_log(tmp_path, capsys):
+    from stewart_apc.timeseries import write_columns
+
+    upper = load_platform("paper-upper")
+    log = write_columns(
+        fake_log(upper, [0.0, 100.0], {"preload_2_N": np.zeros(2)}), tmp_path / "r.csv"
+    )
+    assert main(["view", "--log", str(log), "--html", str(tmp_path / "v.html")]) == 2
+    err = capsys.readouterr().err
+    assert "stewart-apc view: error: log" in err and "preload_2_N" in err
+    assert not (tmp_path / "v.html").exists()
+
+
+def test_screenshot_without_chromium_says_how_to_install(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr("stewart_apc.viewer.browser.chromium_paths", lambda: None)
+    assert main(["view", "--screenshot", str(tmp_path / "v.png")]) == 2
+    assert "apt-get install chromium chromium-driver" in capsys.readouterr().err
+
+
+def test_busy_port_is_a_clear_error():
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        with pytest.raises(InputError, match=f"port = {port}: is in use"):
+            ViewerServer(port=port, timeout=20.0)
+
+
+def test_html_export_is_self_contained_and_holds_the_scene(tmp_path, capsys):
+    out = tmp_path / "view.html"
+    assert main(["view", "--preload", "300", "--wrench", "100,0,0,0,0,0", "--html", str(out)]) == 0
+    html = out.read_text()
+    # no script, style or image fetched from anywhere: the viewer's code is inlined
+    assert not re.search(r"""<script[^>]*\ssrc=|<link[^>]*href=|src=["']https?:""", html)
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    paths = {umsgpack.unpackb(base64.b64decode(b)).get("path") for b in blobs}
+    view = view_model(load_platform("paper-upper"))
+    assert scene_at(view, 300.0).paths() <= paths
+
+
+def test_view_rejects_a_pose_outside_the_workspace(capsys):
+    assert main(["view", "--pose", "0,0,200,0,0,0", "--html", "never.html"]) == 2
+    assert "pose" in capsys.readouterr().err

@@ -1,0 +1,99 @@
+"""The meshcat view in a real browser (headless Chromium, WebGL through SwiftShader): every
+leg is in the three.js scene, a leg's colour on screen follows its margin, a replay moves,
+and the exported page renders with no server."""
+
+import numpy as np
+import pytest
+
+from stewart_apc.description import load_platform
+from stewart_apc.viewer import instant_frames, log_frames, platform_scene, view_model
+from tests.browser import running_chromium, running_server, zone_pixels
+from tests.test_view import fake_log
+
+pytestmark = pytest.mark.timeout(180)
+
+# The scene-tree names under /meshcat/stewart, read from the browser's own scene
+SCENE_NAMES = """
+let node = viewer.scene_tree;
+for (const name of ["meshcat", "stewart", arguments[0]]) node = node.children[name];
+return Object.keys(node.children).sort();
+"""
+# Is the zone child of leg k's cylinder visible after seeking the animation to time t?
+ZONE_AT = """
+viewer.animator.seek(arguments[0]);
+const bodies = viewer.scene_tree.children.meshcat.children.stewart.children.bodies;
+const leg = bodies.children[arguments[1]];
+return Object.keys(leg.children).filter((z) => leg.children[z].object.visible);
+"""
+
+
+@pytest.fixture
+def viewer_server():
+    # one per test: the server keeps every scene sent to it, animations included
+    with running_server() as server:
+        yield server
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    with running_chromium() as browser:
+        yield browser
+
+
+@pytest.fixture(scope="module")
+def upper_view():
+    return view_model(load_platform("paper-upper"))
+
+
+def show(server, browser, scene):
+    server.send_all(scene.commands)
+    browser.open(server.web_url, sorted(scene.paths()))
+
+
+def still(view, preload):
+    p = view.platform
+    return platform_scene(view, instant_frames(p, p.home, [preload], np.zeros(6)))
+
+
+def test_browser_scene_holds_every_leg(viewer_server, chromium, upper_view):
+    show(viewer_server, chromium, still(upper_view, 300.0))
+    bodies = chromium.script(SCENE_NAMES, "bodies")
+    for k in range(1, 8):
+        assert f"leg{k}_cylinder_0" in bodies and f"leg{k}_piston_0" in bodies
+    assert {"base_0", "platform_0"} <= set(bodies)
+    assert chromium.script(SCENE_NAMES, "forces") == [f"leg{k}" for k in range(1, 8)]
+    meshes = chromium.script(
+        "let n = 0; viewer.scene.traverse((o) => { if (o.isMesh) n++; }); return n;"
+    )
+    # 14 leg bodies (6 cylinders in 3 zone colours), base and platform parts, 9 arrows
+    assert meshes >= 14 + 12 + 2 * 9
+
+
+def test_leg_colour_on_screen_follows_its_margin(viewer_server, chromium, upper_view, tmp_path):
+    shots = {}
+    for name, preload in (("backlash", 0.0), ("preloaded", 300.0)):
+        show(viewer_server, chromium, still(upper_view, preload))
+        shots[name] = chromium.canvas_png()
+        (tmp_path / f"view-{name}.png").write_bytes(shots[name])
+    loose, tight = zone_pixels(shots["backlash"]), zone_pixels(shots["preloaded"])
+    # gravity alone leaves every leg below the threshold: red legs, no green ones
+    assert loose["red"] > 500 and loose["green"] < 0.05 * loose["red"]
+    assert tight["green"] > 500 and tight["red"] < 0.05 * tight["green"]
+
+
+def test_replay_switches_the_leg_colour_over_time(viewer_server, chromium, upper_view):
+    platform = upper_view.platform
+    frames = log_frames(platform, fake_log(platform, [0.0, 300.0, 300.0, 0.0]), "fake.csv")
+    show(viewer_server, chromium, platform_scene(upper_view, frames))
+    assert chromium.script("return viewer.animator.duration;") == pytest.approx(1.5)
+    assert chromium.script(ZONE_AT, 0.0, "leg1_cylinder_0") == ["outside"]
+    assert chromium.script(ZONE_AT, 0.75, "leg1_cylinder_0") == ["safe"]
+
+
+def test_exported_page_renders_with_no_server(viewer_server, chromium, upper_view, tmp_path):
+    scene = still(upper_view, 300.0)
+    viewer_server.send_all(scene.commands)
+    page = tmp_path / "view.html"
+    page.write_text(viewer_server.static_html())
+    chromium.open(page.as_uri(), sorted(scene.paths()))
+    assert zone_pixels(chromium.canvas_png())["green"] > 500

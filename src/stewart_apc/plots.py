@@ -137,3 +137,44 @@ def plot_force_tracking(run, path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_experiment(runs, path: str | Path) -> Path:
+    """Fig. 16: one column per run (dead mass, then active preload control): (a) the
+    translational tracking errors (um), (b) the rotational ones (arcsec), (c) the six legs'
+    forces with the backlash-free threshold."""
+    arcsec = np.pi / 180.0 / 3600.0
+    fig, axes = plt.subplots(
+        3, len(runs), figsize=(6.0 * len(runs), 8.4), sharex="col", squeeze=False
+    )
+    for col, run in enumerate(runs):
+        ax_t, ax_r, ax_f = axes[:, col]
+        for j, name in enumerate(("x", "y", "z")):
+            ax_t.plot(run.t, run.pose_error[:, j] / 1e-6, lw=0.8, label=f"T{name}")
+            ax_r.plot(run.t, run.pose_error[:, 3 + j] / arcsec, lw=0.8, label=f"R{name}")
+        for i in range(6):
+            ax_f.plot(run.t, run.leg_forces[:, i], lw=0.8, label=f"leg {i + 1}")
+        for y in (-run.threshold, run.threshold):
+            ax_f.axhline(y, color="#e7298a", ls="--", lw=1)
+        ax_f.axhline(0.0, color="0.3", lw=0.6)
+        title = f"{run.case}, {run.preload_method}"
+        ax_t.set_title(f"(a) translational error, {title}", fontsize=10)
+        ax_r.set_title("(b) rotational error", fontsize=10)
+        ax_f.set_title(
+            f"(c) leg forces: min |f| {run.min_abs_leg_force:.0f} N, "
+            f"{int(run.sign_changes.sum())} sign changes",
+            fontsize=10,
+        )
+        ax_t.set_ylabel("error (um)")
+        ax_r.set_ylabel("error (arcsec)")
+        ax_f.set_ylabel("leg force (N)")
+        ax_f.set_xlabel("time (s)")
+        for ax in (ax_t, ax_r, ax_f):
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7, ncol=3)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

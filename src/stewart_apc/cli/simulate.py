@@ -20,7 +20,7 @@ from stewart_apc.dynamics import MODELS
 from stewart_apc.preload import load_strategy
 from stewart_apc.trajectories import OPTIMISATION_CASES, case_named
 
-SIMULATIONS = ["optimisation", "force-control"]
+SIMULATIONS = ["optimisation", "force-control", "experiment"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,6 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     inner = p.add_subparsers(dest="simulation", metavar="SIMULATION", required=True)
     register_optimisation(inner)
     register_force_control(inner)
+    register_experiment(inner)
 
 
 def add_strategy_arguments(p: argparse.ArgumentParser, default: str = "interval") -> None:
@@ -197,3 +198,143 @@ def run_force_control(args: argparse.Namespace) -> int:
     else:
         console().print(summary_table(f"force control on {platform.name}", summary))
     return 0
+
+
+def register_experiment(sub: argparse._SubParsersAction) -> None:
+    from stewart_apc.trajectories import EXPERIMENT_CASES
+
+    p = sub.add_parser(
+        "experiment",
+        help="Section 5: the closed-loop experiment, dead mass vs APC (Fig. 16, Table 7)",
+        description="Six ballscrew legs with 0.05 mm backlash under 10 kHz dual-loop PID "
+        "deform a stiff specimen through a haversine load case, preloaded by a 180 N dead "
+        "mass (dmp) or by the redundant leg under active preload control (apc). Prints the "
+        "RMS pose tracking errors (um, arcsec), the smallest |leg force|, the number of leg "
+        "force sign changes and the largest load on the case's axis.",
+        epilog=example_epilog(
+            "stewart-apc simulate experiment --case shear-x --preload apc --json",
+            "stewart-apc simulate experiment --case shear-x --preload both "
+            "--duration-scale 0.1 --plot fig16.png",
+            "stewart-apc simulate experiment --table --duration-scale 0.1",
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_platform_argument(p)
+    p.add_argument("--case", default="shear-x", choices=list(EXPERIMENT_CASES), help="load case")
+    p.add_argument(
+        "--preload",
+        default="apc",
+        choices=["dmp", "apc", "both"],
+        help="dead-mass preload, active preload control, or both (default apc)",
+    )
+    p.add_argument(
+        "--duration-scale",
+        type=float,
+        default=1.0,
+        help="scale the protocol's duration (0.1 runs it ten times faster; default 1)",
+    )
+    add_strategy_arguments(p)
+    p.add_argument(
+        "--model",
+        default="static",
+        choices=list(MODELS),
+        help="dynamics model the optimiser uses for (a, B) (default static)",
+    )
+    p.add_argument(
+        "--dead-mass", type=float, default=180.0, help="dead-mass preload weight in N (180)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="load-cell noise seed")
+    p.add_argument("--table", action="store_true", help="all six cases, both methods: Table 7")
+    p.add_argument("--out", metavar="FILE", help="write the time series (.csv or .parquet)")
+    p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 16 (errors and leg forces)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run_experiment)
+
+
+def run_experiment(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from stewart_apc.sim.experiment import ExperimentSettings, simulate_experiment
+    from stewart_apc.trajectories import EXPERIMENT_CASES
+
+    platform = platform_from_args(args)
+    settings = ExperimentSettings(dead_mass=args.dead_mass, model=args.model, seed=args.seed)
+    strategy = strategy_from_args(args)
+    names = list(EXPERIMENT_CASES) if args.table else [args.case]
+    methods = ["dmp", "apc"] if args.table or args.preload == "both" else [args.preload]
+    runs = []
+    for name in names:
+        case = case_named(name, EXPERIMENT_CASES).scaled(args.duration_scale)
+        for method in methods:
+            with progress_bar(f"{name} / {method}", quiet=args.json) as update:
+                runs.append(simulate_experiment(platform, case, method, settings, strategy, update))
+    if args.out:
+        from stewart_apc.timeseries import write_columns
+
+        out = Path(args.out)
+        for run in runs:
+            tag = f"-{run.case}" if len(names) > 1 else ""
+            tag += f"-{run.preload_method}" if len(methods) > 1 else ""
+            write_columns(run.columns(), out.with_name(f"{out.stem}{tag}{out.suffix}"))
+    if args.plot:
+        from stewart_apc.plots import plot_experiment
+
+        plot = Path(args.plot)
+        for name in names:
+            tag = f"-{name}" if len(names) > 1 else ""
+            chosen = [r for r in runs if r.case == name]
+            plot_experiment(chosen, plot.with_name(f"{plot.stem}{tag}{plot.suffix}"))
+    summaries = [run.summary() for run in runs]
+    if args.table:
+        rows = table7_rows(summaries)
+        if args.json:
+            print_json(rows)
+        else:
+            console().print(table7(rows, f"Table 7 on {platform.name}"))
+    elif args.json:
+        print_json(summaries[0] if len(summaries) == 1 else summaries)
+    else:
+        for summary in summaries:
+            console().print(
+                summary_table(f"experiment on {platform.name}: {summary['preload']}", summary)
+            )
+    return 0
+
+
+def table7_rows(summaries: list[dict]) -> list[dict]:
+    """Each simulated summary beside the paper's Table 7 row for the same case and method."""
+    from stewart_apc.sim.experiment import TABLE_7
+
+    rows = []
+    for s in summaries:
+        load, dmp, apc = TABLE_7[s["case"]]
+        rows.append(
+            {
+                **s,
+                "paper_max_load": load,
+                "paper_rms": list(dmp if s["preload"] == "dmp" else apc),
+            }
+        )
+    return rows
+
+
+def table7(rows: list[dict], title: str) -> Table:
+    """Table 7 as the paper prints it (transposed: cases as rows), ours (paper's)."""
+    t = Table(title=title)
+    for head in ("case", "preload", "max load", "Tx um", "Ty um", "Tz um"):
+        t.add_column(head, justify="right")
+    for head in ("Rx arcsec", "Ry arcsec", "Rz arcsec", "min |f| N", "sign changes"):
+        t.add_column(head, justify="right")
+    for r in rows:
+        ours = [*r["rms_um"], *r["rms_arcsec"]]
+        cells = [f"{o:.2f} ({p:.2f})" for o, p in zip(ours, r["paper_rms"], strict=True)]
+        t.add_row(
+            r["case"],
+            r["preload"],
+            f"{r['max_load']:.0f} ({r['paper_max_load']:.0f})",
+            *cells,
+            f"{r['min_abs_leg_force']:.0f}",
+            str(r["leg_sign_changes"]),
+        )
+    t.caption = "ours (paper's); Table 7 of the paper in parentheses"
+    return t

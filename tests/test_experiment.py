@@ -1,0 +1,174 @@
+"""Section 5's experiment, closed loop: backlash limit cycles under a dead mass, none under
+active preload control; the platform dynamics the legs carry; bad input refused."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from stewart_apc.cli import main
+from stewart_apc.description import load_platform
+from stewart_apc.dynamics.rigid import platform_force
+from stewart_apc.environment import StiffEnvironment
+from stewart_apc.errors import InputError
+from stewart_apc.multibody import chain_state
+from stewart_apc.pose import rotation_matrix
+from stewart_apc.sim.ballscrew import BallscrewParams, ServoGains, contact_force
+from stewart_apc.sim.experiment import (
+    SPECIMEN_STIFFNESS,
+    ExperimentSettings,
+    ReducedDynamics,
+    _specimen_wrench,
+    plant_platform,
+    simulate_experiment,
+)
+from stewart_apc.trajectories import EXPERIMENT_CASES
+
+# Shear x at 50 times the paper's speed: 3 s of protocol, three haversine cycles.
+FAST_SHEAR_X = EXPERIMENT_CASES["shear-x"].scaled(0.02)
+# Without the dead mass, shear x takes leg 3 through zero load, as the paper's DMP run did.
+NO_DEAD_MASS = ExperimentSettings(dead_mass=0.0)
+
+
+@pytest.fixture(scope="module")
+def platform():
+    return load_platform("paper-upper")
+
+
+@pytest.fixture(scope="module")
+def apc_run(platform):
+    return simulate_experiment(platform, FAST_SHEAR_X, "apc", NO_DEAD_MASS)
+
+
+def test_reduced_dynamics_reproduce_the_tree_inverse_dynamics(platform):
+    plant = plant_platform(platform, "apc", 0.0)
+    dyn = ReducedDynamics(plant)
+    pose = plant.home + np.array([1e-3, -2e-3, 3e-3, 0.02, -0.03, 0.05])
+    twist = np.array([0.01, 0.02, -0.03, 0.1, 0.2, -0.3])
+    accel = np.array([0.5, -0.2, 0.1, 1.0, -2.0, 0.5])
+    M, h = dyn(pose, twist)
+    state = chain_state(dyn.multibody, pose, twist, accel)
+    tau = pin.rnea(dyn.model, dyn.data, state.q[0], state.v[0], state.a[0])
+    legs = dyn.multibody.legs
+    full = platform_force(state, tau[None], legs.leg_v, legs.platform_v[:3], legs.platform_v[3:])
+    np.testing.assert_allclose(M @ accel + h, full[0], atol=1e-9)
+    np.testing.assert_allclose(M, M.T, atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(M) > 0)
+
+
+def test_specimen_wrench_is_the_stiff_environment(platform):
+    env = StiffEnvironment.from_edge(platform, list(SPECIMEN_STIFFNESS))
+    pose = platform.home + np.array([1e-3, -5e-4, -4e-4, 0.05, -0.1, 0.08])
+    R = rotation_matrix(pose[3:])
+    ours = _specimen_wrench(env, pose[:3], R, rotation_matrix(platform.home[3:]))
+    np.testing.assert_allclose(ours, env.wrench(pose[None])[0], rtol=1e-9, atol=1e-9)
+
+
+def test_contact_pushes_only_outside_the_gap():
+    half, k, c = 25e-6, 50e6, 2e3
+    assert contact_force(10e-6, 1.0, half, k, c) == 0.0
+    assert contact_force(-10e-6, -1.0, half, k, c) == 0.0
+    assert contact_force(27e-6, 0.0, half, k, c) == pytest.approx(100.0)
+    assert contact_force(-27e-6, 0.0, half, k, c) == pytest.approx(-100.0)
+    # separating fast: the damper would pull, the contact does not
+    assert contact_force(26e-6, -1.0, half, k, c) == 0.0
+
+
+def test_without_backlash_dead_mass_and_apc_track_alike(platform):
+    settings = replace(NO_DEAD_MASS, leg=BallscrewParams(backlash=0.0))
+    dmp = simulate_experiment(platform, FAST_SHEAR_X, "dmp", settings)
+    apc = simulate_experiment(platform, FAST_SHEAR_X, "apc", settings)
+    assert dmp.rms_um[0] == pytest.approx(apc.rms_um[0], rel=0.05)
+    assert dmp.rms_um[0] < 2.0
+
+
+def test_load_that_never_crosses_zero_gives_no_limit_cycle(platform):
+    run = simulate_experiment(platform, FAST_SHEAR_X, "dmp")  # 180 N dead mass
+    assert run.min_abs_leg_force > 10.0
+    assert run.sign_changes.sum() == 0
+    assert np.all(run.rms_um < 2.0)
+    assert np.all(run.rms_arcsec < 1.0)
+
+
+def test_dead_mass_with_zero_crossing_load_shows_backlash_limit_cycles(platform, apc_run):
+    run = simulate_experiment(platform, FAST_SHEAR_X, "dmp", NO_DEAD_MASS)
+    assert run.sign_changes[2] > 6  # leg 3's load crosses zero 6 times; the rest chatter
+    assert run.min_abs_leg_force == 0.0
+    assert run.rms_um[0] > 1.5 * apc_run.rms_um[0]
+    assert np.all(run.rms_um > apc_run.rms_um)
+    assert np.all(run.rms_arcsec > apc_run.rms_arcsec)
+
+
+def test_apc_keeps_every_leg_one_sign(apc_run):
+    assert apc_run.sign_changes.sum() == 0
+    assert apc_run.min_abs_leg_force > 50.0
+    assert np.all((apc_run.preload >= 150.0 - 25.0) & (apc_run.preload <= 1000.0 + 25.0))
+    assert apc_run.max_load == pytest.approx(100.0, rel=0.02)
+
+
+def test_fixed_seed_is_bit_for_bit_repeatable(platform, apc_run):
+    again = simulate_experiment(platform, FAST_SHEAR_X, "apc", NO_DEAD_MASS)
+    assert np.array_equal(again.pose_error, apc_run.pose_error)
+    assert np.array_equal(again.measured, apc_run.measured)
+    assert np.array_equal(again.preload, apc_run.preload)
+    other = simulate_experiment(platform, FAST_SHEAR_X, "apc", replace(NO_DEAD_MASS, seed=1))
+    assert not np.array_equal(other.measured, apc_run.measured)
+
+
+@pytest.mark.parametrize(
+    ("make", "field"),
+    [
+        (lambda: ExperimentSettings(servo=ServoGains(velocity_kp=3.0)), "servo gains"),
+        (lambda: ExperimentSettings(servo=ServoGains(position_kp=2000.0)), "servo gains"),
+        (lambda: ExperimentSettings(servo=ServoGains(rate=1000.0, substeps=1)), "plant step"),
+        (lambda: ExperimentSettings(leg=BallscrewParams(stiffness=-1.0)), "stiffness"),
+        (lambda: ExperimentSettings(leg=BallscrewParams(backlash=-1e-6)), "backlash"),
+        (
+            lambda: ExperimentSettings(specimen_stiffness=(-1.0, 0, 0, 0, 0, 0)),
+            "specimen_stiffness",
+        ),
+        (lambda: ExperimentSettings(tick=0.0105), "tick"),
+    ],
+)
+def test_bad_parameters_are_refused_before_running(platform, make, field):
+    with pytest.raises(InputError) as err:
+        simulate_experiment(platform, FAST_SHEAR_X, "dmp", make())
+    assert err.value.field.startswith(field)
+
+
+def test_zero_platform_mass_and_unknown_preload_are_refused(platform):
+    with pytest.raises(InputError, match="platform_mass"):
+        simulate_experiment(replace(platform, platform_mass=0.0), FAST_SHEAR_X, "dmp")
+    with pytest.raises(InputError, match="preload"):
+        simulate_experiment(platform, FAST_SHEAR_X, "springs")
+
+
+def test_cli_prints_the_summary(capsys):
+    argv = ["simulate", "experiment", "--case", "shear-x", "--preload", "apc"]
+    assert main([*argv, "--duration-scale", "0.02", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {
+        "case",
+        "preload",
+        "rms_um",
+        "rms_arcsec",
+        "min_abs_leg_force",
+        "leg_sign_changes",
+        "max_load",
+    }
+    assert out["case"] == "shear-x" and out["leg_sign_changes"] == 0
+
+
+def test_cli_writes_series_and_figure(tmp_path, capsys):
+    argv = ["simulate", "experiment", "--preload", "both", "--duration-scale", "0.02"]
+    out, fig = tmp_path / "run.csv", tmp_path / "fig16.png"
+    assert main([*argv, "--dead-mass", "0", "--out", str(out), "--plot", str(fig)]) == 0
+    assert (tmp_path / "run-dmp.csv").stat().st_size > 0
+    assert (tmp_path / "run-apc.csv").stat().st_size > 0
+    assert fig.stat().st_size > 0
+    printed = capsys.readouterr().out
+    assert "dmp" in printed and "apc" in printed

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import signal
+import sys
 import time
 from pathlib import Path
 
@@ -98,6 +100,8 @@ def run_view(args: argparse.Namespace) -> int:
         if args.html or args.screenshot:
             return 0
         print(f"meshcat view of {platform.name}: {server.web_url}  (Ctrl-C to stop)", flush=True)
+        # a plain kill must also stop the server, which runs in its own session
+        signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
         try:
             while True:
                 time.sleep(1.0)

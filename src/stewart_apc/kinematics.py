@@ -65,7 +65,7 @@ def as_batch(x: np.ndarray, width: int, name: str) -> np.ndarray:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != width:
         raise InputError(name, arr.tolist(), f"expected shape ({width},) or (N, {width})")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InputError(name, arr.tolist(), "must be finite (found NaN or inf)")
     return arr
 
@@ -76,7 +76,7 @@ def leg_geometry(platform: Platform, pose: np.ndarray) -> LegGeometry:
     R = rotation_matrix(pose[:, 3:])
     Rb = platform.all_platform_joints @ np.swapaxes(R, 1, 2)
     vec = pose[:, None, :3] + Rb - platform.all_base_joints[None]
-    lengths = np.linalg.norm(vec, axis=-1)
+    lengths = np.sqrt(dot(vec, vec))  # what np.linalg.norm computes, without its overhead
     return LegGeometry(R=R, Rb=Rb, lengths=lengths, units=vec / lengths[..., None])
 
 

@@ -21,13 +21,8 @@ import pinocchio as pin
 from stewart_apc.description import Platform
 from stewart_apc.errors import InputError
 from stewart_apc.kinematics import as_batch
-from stewart_apc.pose import dot, rotation_matrix
+from stewart_apc.pose import cross, dot, rotation_matrix
 from stewart_apc.urdf import PLATFORM_JOINT, embedded_platform, leg_names, parse_urdf_text
-
-# Index arrays of a x b = a[_P] b[_Q] - a[_Q] b[_P]: on the (N, legs, 3) arrays of one control
-# tick, array indices cost a third of np.cross and half of index lists.
-_P = np.array([1, 2, 0])
-_Q = np.array([2, 0, 1])
 
 
 @dataclass(frozen=True)
@@ -180,9 +175,9 @@ def chain_state(
     d = pose[:, None, :3] + Rb - legs.base_joints
     l = np.sqrt(dot(d, d))[..., None]
     s = d / l
-    turn = _cross(motion[:, None, 1::2], Rb[:, :, None])  # omega x Rb, alpha x Rb
+    turn = cross(motion[:, None, 1::2], Rb[:, :, None])  # omega x Rb, alpha x Rb
     vB = motion[:, None, 0] + turn[:, :, 0]
-    aB = motion[:, None, 2] + turn[:, :, 1] + _cross(motion[:, None, 1], turn[:, :, 0])
+    aB = motion[:, None, 2] + turn[:, :, 1] + cross(motion[:, None, 1], turn[:, :, 0])
     ld = dot(s, vB)[..., None]
     sd = (vB - ld * s) / l
     ldd = dot(s, aB)[..., None] + l * dot(sd, sd)[..., None]
@@ -210,7 +205,7 @@ def chain_state(
     rows[:, :, 0, :3] = (legs.angle_axis / z[..., :1]).imag / l
     rows[:, :, 1, :3] = (legs.frames[:, :, 0] - u0[..., :1] * s) / (c2 * l)
     rows[:, :, 2, :3] = s
-    rows[..., 3:] = _cross(Rb[:, :, None], rows[..., :3])
+    rows[..., 3:] = cross(Rb[:, :, None], rows[..., :3])
 
     model = multibody.model
     q = np.zeros((n, model.nq))
@@ -221,7 +216,7 @@ def chain_state(
     q[:, legs.platform_q[3:]] = _quaternion(pose[:, 3:])
     local = motion @ R
     va[0][:, legs.platform_v] = local[:, :2].reshape(n, 6)
-    va[1][:, legs.platform_v[:3]] = local[:, 2] - _cross(local[:, 1], local[:, 0])
+    va[1][:, legs.platform_v[:3]] = local[:, 2] - cross(local[:, 1], local[:, 0])
     va[1][:, legs.platform_v[3:]] = local[:, 3]
     return ChainState(q=q, v=va[0], a=va[1], R=R, rows=rows)
 
@@ -229,10 +224,6 @@ def chain_state(
 def _batch(x: np.ndarray, name: str, n: int) -> np.ndarray:
     arr = as_batch(x, 6, name)
     return arr if len(arr) == n else np.broadcast_to(arr, (n, 6))
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[..., _P] * b[..., _Q] - a[..., _Q] * b[..., _P]
 
 
 def _quaternion(angles: np.ndarray) -> np.ndarray:

@@ -48,13 +48,19 @@ def _rotation_one(rx: float, ry: float, rz: float) -> np.ndarray:
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a x b`` over the last axis; several times faster than ``np.cross`` on small arrays."""
-    return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
+    """``a x b`` over the last axis (broadcasting); several times faster than ``np.cross``
+    on small arrays."""
+    # The outer product a b^T contracted with the Levi-Civita symbol: two numpy calls where
+    # index gathers take seven. The symbol's entries are 0 and +-1, so every component is
+    # a_j b_k - a_k b_j rounded once, exactly as written out.
+    outer = a[..., :, None] * b[..., None, :]
+    return outer.reshape(*outer.shape[:-2], 9) @ _LEVI_CIVITA
 
 
-# Index arrays, not lists: numpy takes a faster path for them.
-_NEXT = np.array([1, 2, 0])
-_PREV = np.array([2, 0, 1])
+# _LEVI_CIVITA[3 j + k, i] = epsilon_ijk
+_LEVI_CIVITA = np.zeros((9, 3))
+_LEVI_CIVITA[[5, 6, 1], [0, 1, 2]] = 1.0
+_LEVI_CIVITA[[7, 2, 3], [0, 1, 2]] = -1.0
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dgesv
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,17 @@ def affine_from_platform_wrench(
     J6T = np.swapaxes(jacobian[:, :6, :], 1, 2)
     JrT = np.swapaxes(jacobian[:, 6:, :], 1, 2)
     rhs = wrench if piston_axial is None else wrench + (JrT @ piston_axial[:, 6:, None])[..., 0]
-    sol = np.linalg.solve(J6T, np.concatenate([rhs[..., None], -JrT], axis=-1))
+    sol = _solve(J6T, np.concatenate([rhs[..., None], -JrT], axis=-1))
     a = sol[..., 0] if piston_axial is None else sol[..., 0] + piston_axial[:, :6]
     return AffineForces(a=a, B=sol[..., 1:])
+
+
+def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve`` on stacks ``(N, 6, 6)``, ``(N, 6, k)``."""
+    if len(A) != 1:
+        return np.linalg.solve(A, b)
+    # One control tick: LAPACK directly costs a quarter of np.linalg.solve's overhead.
+    _, _, x, info = dgesv(A[0], b[0])
+    if info > 0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    return x[None]

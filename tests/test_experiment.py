@@ -15,6 +15,7 @@ from stewart_apc.description import load_platform
 from stewart_apc.dynamics.rigid import platform_force
 from stewart_apc.environment import StiffEnvironment
 from stewart_apc.errors import InputError
+from stewart_apc.kinematics import leg_geometry
 from stewart_apc.multibody import chain_state
 from stewart_apc.pose import rotation_matrix
 from stewart_apc.sim.ballscrew import BallscrewParams, ServoGains, contact_force
@@ -50,7 +51,8 @@ def test_reduced_dynamics_reproduce_the_tree_inverse_dynamics(platform):
     pose = plant.home + np.array([1e-3, -2e-3, 3e-3, 0.02, -0.03, 0.05])
     twist = np.array([0.01, 0.02, -0.03, 0.1, 0.2, -0.3])
     accel = np.array([0.5, -0.2, 0.1, 1.0, -2.0, 0.5])
-    M, h = dyn(pose, twist)
+    now = dyn(pose, twist)
+    M, h = now.mass, now.bias
     state = chain_state(dyn.multibody, pose, twist, accel)
     tau = pin.rnea(dyn.model, dyn.data, state.q[0], state.v[0], state.a[0])
     legs = dyn.multibody.legs
@@ -58,6 +60,9 @@ def test_reduced_dynamics_reproduce_the_tree_inverse_dynamics(platform):
     np.testing.assert_allclose(M @ accel + h, full[0], atol=1e-9)
     np.testing.assert_allclose(M, M.T, atol=1e-12)
     assert np.all(np.linalg.eigvalsh(M) > 0)
+    geometry = leg_geometry(plant, pose)
+    np.testing.assert_allclose(now.jacobian, geometry.jacobian[0], atol=1e-12)
+    np.testing.assert_allclose(now.lengths, geometry.lengths[0], atol=1e-12)
 
 
 def test_specimen_wrench_is_the_stiff_environment(platform):

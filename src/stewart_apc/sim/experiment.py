@@ -193,22 +193,41 @@ class ReducedDynamics:
         self._leg_v = legs.leg_v
         self._force_v = legs.platform_v[:3]
         self._moment_v = legs.platform_v[3:]
+        self._length_q = legs.leg_q[:, 2]
         self._G = np.zeros((self.model.nv, 6))
 
-    def __call__(self, pose: np.ndarray, twist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(M_red (6, 6), h (6,))`` at a pose ``(6,)`` and twist ``(6,)``."""
+    def __call__(self, pose: np.ndarray, twist: np.ndarray) -> PlatformDynamics:
+        """:class:`PlatformDynamics` at a pose ``(6,)`` and twist ``(6,)``."""
         state = chain_state(self.multibody, pose, twist, np.zeros(6))
         q, v = state.q[0], state.v[0]
         tau = pin.rnea(self.model, self.data, q, v, state.a[0])
         h = platform_force(state, tau[None], self._leg_v, self._force_v, self._moment_v)[0]
-        M = pin.crba(self.model, self.data, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        upper = pin.crba(self.model, self.data, q)
+        M = np.triu(upper)
+        M += M.T
+        M[np.diag_indices_from(M)] *= 0.5
         G = self._G
         G[self._leg_v.ravel()] = state.rows[0].reshape(-1, 6)
         RT = state.R[0].T
         G[self._force_v, :3] = RT
         G[self._moment_v, 3:] = RT
-        return G.T @ M @ G, h
+        return PlatformDynamics(
+            mass=G.T @ M @ G,
+            bias=h,
+            jacobian=state.rows[0, :, 2, :],
+            lengths=q[self._length_q],
+        )
+
+
+@dataclass(frozen=True)
+class PlatformDynamics:
+    """``mass`` (6, 6) :math:`M_{red}`, ``bias`` (6,) :math:`h`, and the legs' Jacobian
+    ``(6 + m, 6)`` and lengths ``(6 + m,)`` that come with them (the actuator rows of G)."""
+
+    mass: np.ndarray
+    bias: np.ndarray
+    jacobian: np.ndarray
+    lengths: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -359,7 +378,8 @@ def simulate_experiment(
     rates_d = np.ascontiguousarray(motion_d.rates[:, :6])
 
     home = leg_geometry(plant, plant.home)
-    M0, h0 = dynamics(plant.home, np.zeros(6))
+    rest = dynamics(plant.home, np.zeros(6))
+    M0, h0 = rest.mass, rest.bias
     J_home = home.jacobian[0]
     _check_time_step(M0, J_home[:6], leg, servo, env.stiffness)
 
@@ -418,15 +438,14 @@ def simulate_experiment(
         if k == n_settle:
             sign_changes[:] = 0
             min_abs[0] = np.inf
-        geo = leg_geometry(plant, pose_a)
-        J = geo.jacobian[0]
         twist = s[TWIST : TWIST + 6].copy()
-        M, h = dynamics(pose_a, twist)
+        now = dynamics(pose_a, twist)
+        J = now.jacobian
         held = HeldTick(
-            inv_mass=np.linalg.inv(M),
-            bias=h,
+            inv_mass=np.linalg.inv(now.mass),
+            bias=now.bias,
             jacobian=np.ascontiguousarray(J[:6]),
-            lengths=geo.lengths[0, :6].copy(),
+            lengths=now.lengths[:6].copy(),
             redundant_row=J[6].copy(),
             spec_wrench=_specimen_wrench(env, pose_a[:3], R_a, R_home),
             spec_stiffness=env.stiffness,
@@ -440,7 +459,7 @@ def simulate_experiment(
             solution = strategy.solve(PreloadProblem(a, base.B[k], limits, previous, sign))
             previous = solution.preload
             preload_desired[k] = float(solution.preload[0])
-            x_s = geo.lengths[0, 6] - l7_home
+            x_s = now.lengths[6] - l7_home
             measured_f7 = red_params.stiffness_estimate * (loop.plant.x_b - loop.plant.x_s)
             f7 = loop.step(
                 preload_desired[k],

@@ -40,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
     platforms = [load_platform(name) for name in ("paper-upper", "paper-inner")]
     efficiency(console, platforms, out)
     optimisation(console, platforms[0], out)
+    experiment(console, platforms[0], out)
     return 0
 
 
@@ -76,3 +77,20 @@ def optimisation(console: Console, platform: Platform, out: Path) -> None:
         )
     )
     console.print(f"Fig. 12: {fig12}")
+
+
+def experiment(console: Console, platform: Platform, out: Path) -> None:
+    """Section 5: x shear, dead mass against APC (Table 7's row, Fig. 16), ten times the
+    paper's speed; then without the dead mass, where leg 3's load crosses zero."""
+    from stewart_apc.cli.simulate import table7, table7_rows
+    from stewart_apc.plots import plot_experiment
+    from stewart_apc.sim.experiment import ExperimentSettings, simulate_experiment
+    from stewart_apc.trajectories import EXPERIMENT_CASES
+
+    case = EXPERIMENT_CASES["shear-x"].scaled(0.1)
+    for dead_mass, name in ((180.0, "fig16.png"), (0.0, "fig16-no-dead-mass.png")):
+        settings = ExperimentSettings(dead_mass=dead_mass)
+        runs = [simulate_experiment(platform, case, m, settings) for m in ("dmp", "apc")]
+        title = f"Table 7, x shear at 10x speed, dead mass {dead_mass:g} N"
+        console.print(table7(table7_rows([r.summary() for r in runs]), title))
+        console.print(f"Fig. 16: {plot_experiment(runs, out / name)}")

@@ -1,0 +1,69 @@
+"""A driver run at its own rate on a thread: read, then write the newest command.
+
+The EPOS2 over RS232 needs four handshaken transactions per cycle (three reads, one
+write), milliseconds in all; on the rig its commands reached it at 50 Hz while the
+kinematics ran at 1 kHz. Running it here keeps the control loop's deadlines free of that
+I/O: the loop posts commands and takes the newest state. A fault on the thread ends the
+cycle and is raised by the next :meth:`latest`; a state older than ``stale_timeout``
+raises :class:`CommunicationTimeout`.
+"""
+
+import threading
+import time
+from typing import Any
+
+from stewart_apc.drivers.base import Driver
+from stewart_apc.drivers.faults import CommunicationTimeout, DriverFault
+
+
+class DriverCycle:
+    def __init__(self, driver: Driver, rate_hz: float, command: Any, stale_timeout: float):
+        self.driver = driver
+        self.period = 1.0 / rate_hz
+        self.stale_timeout = stale_timeout
+        self._command = command
+        self._state: Any = None
+        self._time = 0.0
+        self.fault: DriverFault | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=f"{driver.name}-cycle", daemon=True)
+
+    def start(self) -> None:
+        self._state, self._time = self.driver.read(), time.monotonic()
+        self._thread.start()
+
+    def command(self, command: Any) -> None:
+        self._command = command
+
+    def latest(self) -> Any:
+        if self.fault is not None:
+            raise self.fault
+        age = time.monotonic() - self._time
+        if age > self.stale_timeout:
+            raise CommunicationTimeout(
+                f"{self.driver.name}: newest state is {age * 1e3:.0f} ms old "
+                f"(stale timeout {self.stale_timeout * 1e3:.0f} ms)"
+            )
+        return self._state
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join()
+
+    def _run(self) -> None:
+        next_cycle = time.perf_counter()
+        while not self._stop.is_set():
+            try:
+                state = self.driver.read()
+                self.driver.write(self._command)
+            except DriverFault as fault:
+                self.fault = fault
+                return
+            self._state, self._time = state, time.monotonic()
+            next_cycle += self.period
+            delay = next_cycle - time.perf_counter()
+            if delay > 0:
+                self._stop.wait(delay)
+            else:
+                next_cycle = time.perf_counter()

@@ -13,7 +13,17 @@ import sys
 
 from stewart_apc.errors import ConvergenceError, InputError
 
-COMMANDS = ["efficiency", "demo", "simulate", "strategies", "solve", "compare", "models", "view"]
+COMMANDS = [
+    "efficiency",
+    "demo",
+    "simulate",
+    "strategies",
+    "solve",
+    "compare",
+    "models",
+    "view",
+    "run",
+]
 
 
 def build_parser() -> argparse.ArgumentParser:

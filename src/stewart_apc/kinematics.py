@@ -70,6 +70,13 @@ def as_batch(x: np.ndarray, width: int, name: str) -> np.ndarray:
     return arr
 
 
+def as_batch_of(x: np.ndarray, n: int, width: int, name: str) -> np.ndarray:
+    """:func:`as_batch` for ``n`` samples: one row serves them all."""
+    arr = as_batch(x, width, name)
+    # np.broadcast_to costs more than the rest of the check; skip it when shapes match.
+    return arr if len(arr) == n else np.broadcast_to(arr, (n, width))
+
+
 def leg_geometry(platform: Platform, pose: np.ndarray) -> LegGeometry:
     """Eq. 4, ``l_i s_i = t + R b_i - A_i``, for poses ``(N, 6)`` or ``(6,)``."""
     pose = as_batch(pose, 6, "pose")
@@ -83,8 +90,8 @@ def leg_geometry(platform: Platform, pose: np.ndarray) -> LegGeometry:
 def leg_motion(geometry: LegGeometry, twist: np.ndarray, accel: np.ndarray) -> LegMotion:
     """Eqs. 5-7 and 14 for twists and accelerations ``(N, 6)`` of point o, in O."""
     n_poses = len(geometry.lengths)
-    twist = np.broadcast_to(as_batch(twist, 6, "twist"), (n_poses, 6))
-    accel = np.broadcast_to(as_batch(accel, 6, "acceleration"), (n_poses, 6))
+    twist = as_batch_of(twist, n_poses, 6, "twist")
+    accel = as_batch_of(accel, n_poses, 6, "acceleration")
     s, Rb, l = geometry.units, geometry.Rb, geometry.lengths[..., None]
     v, w = twist[:, None, :3], twist[:, None, 3:]
     a, al = accel[:, None, :3], accel[:, None, 3:]

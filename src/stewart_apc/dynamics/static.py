@@ -20,7 +20,7 @@ import numpy as np
 
 from stewart_apc.affine import AffineForces, affine_from_platform_wrench
 from stewart_apc.description import Platform
-from stewart_apc.kinematics import as_batch, leg_geometry, wrench_at_origin
+from stewart_apc.kinematics import as_batch_of, leg_geometry, wrench_at_origin
 from stewart_apc.pose import cross
 
 
@@ -41,6 +41,7 @@ class StaticModel:
                 for leg in legs
             ]
         )
+        self._platform_moment = platform.platform_mass * platform.platform_com
 
     def affine(
         self,
@@ -54,20 +55,20 @@ class StaticModel:
         p = self.platform
         geo = leg_geometry(p, pose)
         n = len(geo.lengths)
-        w_e = (
-            np.zeros((n, 6))
-            if wrench is None
-            else np.broadcast_to(as_batch(wrench, 6, "wrench"), (n, 6))
-        )
+        w_e = np.zeros((n, 6)) if wrench is None else as_batch_of(wrench, n, 6, "wrench")
         g = p.gravity
-        s = geo.units
-        g_axial = s @ g
+        J = geo.jacobian
+        g_axial = geo.units @ g
         carried = self._moment_const / geo.lengths + self._piston_mass
-        normal = carried[..., None] * (g - g_axial[..., None] * s)
-        c = geo.R @ p.platform_com
-        force = -p.platform_mass * g - normal.sum(axis=1)
-        moment = -cross(c, p.platform_mass * g) - cross(geo.Rb, normal).sum(axis=1)
-        W = np.concatenate([force, moment], axis=-1) - wrench_at_origin(
-            geo, p.interaction_point, w_e
+        # Leg k hands the platform P_n,k = c_k (g - (g . s_k) s_k) at B_k. Summed with the
+        # platform's own weight, that is the weight m + sum c_k hung at R (m c + sum c_k b_k)
+        # less c_k (g . s_k) along row k of J: three small products instead of a cross
+        # product and a sum over the legs.
+        weight = p.platform_mass + carried.sum(axis=1)
+        arm = geo.R @ (self._platform_moment + carried @ p.all_platform_joints)[..., None]
+        W = (
+            ((carried * g_axial)[:, None] @ J)[:, 0]
+            - np.concatenate([weight[:, None] * g, cross(arm[..., 0], g)], axis=-1)
+            - wrench_at_origin(geo, p.interaction_point, w_e)
         )
-        return affine_from_platform_wrench(geo.jacobian, W, -self._piston_mass * g_axial)
+        return affine_from_platform_wrench(J, W, -self._piston_mass * g_axial)

@@ -1,0 +1,457 @@
+"""Hexapod link: the datagram format, the client driver against the simulator, the FPGA map."""
+
+import contextlib
+import subprocess
+import sys
+import time
+import zlib
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from stewart_apc_drivers.hexapod.driver import HexapodUdpDriver
+from stewart_apc_drivers.hexapod.fpga import TELEMETRY_FIELDS, HexapodFpgaDriver, parse_map
+from stewart_apc_drivers.hexapod.simulator import HexapodSimulator
+from stewart_apc_drivers.hexapod.values import (
+    ControllerHold,
+    LegLengthCommand,
+    OutOfOrderTelemetry,
+    PoseCommand,
+    StaleTelemetry,
+)
+from stewart_apc_drivers.hexapod.wire import (
+    HEADER,
+    SIZES,
+    ControllerState,
+    MessageType,
+    Request,
+    Response,
+    Setpoint,
+    SetpointMode,
+    Status,
+    Telemetry,
+    decode,
+    encode,
+)
+
+from stewart_apc.drivers import (
+    ChecksumError,
+    ConnectionLost,
+    DeviceFault,
+    DriverFault,
+    IdentityMismatch,
+    LifecycleState,
+    ProtocolError,
+    load_driver,
+)
+from stewart_apc.errors import InputError
+from stewart_apc.kinematics import leg_geometry
+
+WAIT = 10.0  # s; generous bound for anything awaited on a loaded machine
+floats = st.floats(allow_nan=False, allow_infinity=False, width=64)
+six = st.tuples(*[floats] * 6)
+u32 = st.integers(0, 2**32 - 1)
+
+messages = st.one_of(
+    st.builds(Setpoint, u32, st.sampled_from(SetpointMode), st.booleans(), six),
+    st.builds(
+        Telemetry,
+        st.just(0),
+        st.just(0),
+        u32,
+        st.sampled_from(ControllerState),
+        st.integers(0, 0xFFFF),
+        six,
+        six,
+        floats,
+    ),
+    st.builds(Request, u32, st.integers(0, 0xFFFF), st.tuples(*[floats] * 8)),
+    st.builds(
+        Response, u32, st.integers(0, 0xFFFF), st.sampled_from(Status), st.tuples(*[floats] * 8)
+    ),
+)
+
+
+@given(messages, u32, st.integers(0, 2**64 - 1))
+def test_every_message_survives_encode_then_decode(message, sequence, timestamp):
+    datagram = decode(encode(message, sequence, timestamp))
+    assert (datagram.sequence, datagram.timestamp) == (sequence, timestamp)
+    expected = message
+    if isinstance(expected, Telemetry):
+        expected = Telemetry(
+            sequence,
+            timestamp,
+            message.heartbeat_echo,
+            message.state,
+            message.fault_bits,
+            message.leg_lengths,
+            message.wrench,
+            message.load_stud,
+        )
+    assert datagram.message == expected
+
+
+@given(messages, st.data())
+def test_any_single_bit_flip_is_caught(message, data):
+    raw = bytearray(encode(message, 7, 11))
+    bit = data.draw(st.integers(0, 8 * len(raw) - 1))
+    raw[bit // 8] ^= 1 << (bit % 8)
+    with pytest.raises((ChecksumError, ProtocolError)):
+        decode(bytes(raw))
+
+
+def test_each_type_has_its_documented_fixed_size():
+    assert SIZES == {
+        MessageType.SETPOINT: 80,
+        MessageType.TELEMETRY: 136,
+        MessageType.REQUEST: 96,
+        MessageType.RESPONSE: 96,
+    }
+
+
+def _resealed(raw: bytes) -> bytes:
+    return raw[:-4] + zlib.crc32(raw[:-4]).to_bytes(4, "little")
+
+
+@pytest.mark.parametrize(
+    ("offset", "value", "reason"),
+    [
+        (0, b"XXPL", "magic"),
+        (4, b"\x02", "version"),
+        (5, b"\x7f", "type"),
+        (6, b"\x00\x01", "length"),
+    ],
+)
+def test_header_fields_are_checked_before_the_payload(offset, value, reason):
+    raw = bytearray(encode(Setpoint(1, SetpointMode.LEGS, True, (0.5,) * 6), 1, 1))
+    raw[offset : offset + len(value)] = value
+    with pytest.raises(ProtocolError, match=reason):
+        decode(_resealed(bytes(raw)))
+
+
+def test_truncated_and_padded_datagrams_are_protocol_errors():
+    raw = encode(Setpoint(1, SetpointMode.LEGS, True, (0.5,) * 6), 1, 1)
+    for bad in (raw[:10], raw[:-1], raw + b"\0"):
+        with pytest.raises(ProtocolError):
+            decode(bad)
+    assert HEADER.size == 20
+
+
+@pytest.fixture
+def simulator(inner):
+    sim = HexapodSimulator(inner)
+    sim.start()
+    yield sim
+    sim.stop()
+
+
+def make_driver(port, **overrides):
+    config = {"port": port, "timeout": 0.5, "stale_timeout": 0.5, "watchdog_timeout": 30.0}
+    config.update(overrides)
+    return load_driver("hexapod_udp", config)
+
+
+@pytest.fixture
+def active(simulator):
+    driver = make_driver(simulator.port)
+    driver.configure()
+    driver.activate()
+    yield driver
+    with contextlib.suppress(DriverFault):
+        driver.close()
+
+
+def wait_until(predicate, timeout=WAIT):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.005)
+    return False
+
+
+@pytest.mark.timeout(60)
+def test_configure_reads_identity_and_legs_track_their_setpoints(active, simulator, inner):
+    assert active.info.protocol == 1 and active.info.product_code == simulator.product_code
+    home = np.array(active.read().leg_lengths)
+    target = tuple(home + 0.002)
+
+    def arrived():
+        active.write(LegLengthCommand(target))
+        return np.allclose(active.read().leg_lengths, target, atol=1e-5)
+
+    assert wait_until(arrived)
+    assert active.read().heartbeat_echo > 0
+
+
+@pytest.mark.timeout(60)
+def test_a_pose_setpoint_moves_the_legs_to_its_inverse_kinematics(active, inner):
+    pose = inner.home + np.array([0.001, 0.0, 0.002, 0.0, 0.0, 0.0])
+    target = leg_geometry(inner, pose).lengths[0, :6]
+
+    def arrived():
+        active.write(PoseCommand(tuple(pose)))
+        return np.allclose(active.read().leg_lengths, target, atol=1e-5)
+
+    assert wait_until(arrived)
+
+
+@pytest.mark.timeout(60)
+def test_controller_holds_the_legs_when_setpoints_stop(active, simulator):
+    # hold_timeout_ms defaults to 50 ms; a pause of a second outlasts it on any machine.
+    time.sleep(1.0)
+    with pytest.raises(ControllerHold, match="HOLD"):
+        active.read()
+    assert simulator.state is ControllerState.HOLD
+
+
+@pytest.mark.timeout(60)
+def test_watchdog_holds_the_legs_at_their_measured_lengths(simulator):
+    driver = make_driver(simulator.port, watchdog_timeout=0.05, hold_timeout_ms=10_000.0)
+    driver.configure()
+    driver.activate()
+    try:
+        held = np.array(driver.read().leg_lengths)
+        assert wait_until(lambda: np.allclose(simulator.target, held, atol=1e-9))
+        assert simulator.state is ControllerState.ENABLED
+    finally:
+        driver.close()
+
+
+@pytest.mark.timeout(60)
+def test_reordered_telemetry_is_an_out_of_order_fault(active, simulator):
+    simulator.inject(reorder=1)
+
+    def faulted():
+        active.write(LegLengthCommand(active._safe_command().lengths))
+        active.read()
+        return False
+
+    with pytest.raises(OutOfOrderTelemetry):
+        wait_until(faulted)
+
+
+@pytest.mark.timeout(60)
+def test_reordering_within_the_tolerance_is_counted_not_raised(simulator):
+    driver = make_driver(simulator.port, reorder_tolerance=5)
+    driver.configure()
+    try:
+        simulator.inject(reorder=2)
+        assert wait_until(lambda: driver.read() and driver.counters["reordered"] == 2)
+    finally:
+        driver.close()
+
+
+@pytest.mark.timeout(60)
+def test_lost_telemetry_is_counted_and_silence_is_stale(simulator):
+    driver = make_driver(simulator.port, stale_timeout=0.2)
+    driver.configure()
+    try:
+        simulator.inject(drop=5)
+        assert wait_until(lambda: driver.read() and driver.counters["lost"] >= 5)
+        simulator.inject(silent=True)
+        with pytest.raises(StaleTelemetry):
+            wait_until(lambda: driver.read() is None)
+    finally:
+        driver.close()
+
+
+@pytest.mark.timeout(60)
+def test_corrupted_telemetry_is_a_checksum_error(active, simulator):
+    simulator.inject(corrupt=1)
+    with pytest.raises(ChecksumError):
+        wait_until(lambda: active.read() is None)
+
+
+@pytest.mark.timeout(60)
+def test_amplifier_fault_is_a_device_fault_naming_the_leg(active, simulator):
+    simulator.inject(amplifier_fault=1 << 3)
+    with pytest.raises(DeviceFault, match="leg 4 amplifier fault"):
+        wait_until(lambda: active.read() is None)
+
+
+@pytest.mark.timeout(60)
+def test_wrong_product_code_is_an_identity_mismatch(simulator):
+    driver = make_driver(simulator.port, product_code=0x1234)
+    with pytest.raises(IdentityMismatch, match="product code"):
+        driver.configure()
+    assert driver.state is LifecycleState.UNCONFIGURED
+
+
+@pytest.mark.timeout(60)
+def test_a_closed_port_is_connection_lost():
+    with contextlib.closing(__import__("socket").socket(2, 2)) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    driver = make_driver(port, timeout=0.05, retries=1)
+    # On loopback the kernel answers for the closed port (ICMP port unreachable).
+    with pytest.raises(ConnectionLost):
+        driver.configure()
+
+
+def test_bad_configuration_names_the_field():
+    with pytest.raises(InputError, match="hexapod_udp.port"):
+        HexapodUdpDriver({"port": 70000})
+    with pytest.raises(InputError, match="stroke_mm"):
+        HexapodUdpDriver({"port": 1, "stroke_mm": [600, 500]})
+
+
+@pytest.mark.timeout(60)
+def test_simulator_as_a_separate_process_serves_until_killed():
+    process = subprocess.Popen(
+        [sys.executable, "-m", "stewart_apc_drivers.hexapod.simulator", "--port", "0"],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        port = int(process.stdout.readline().split()[1])
+        driver = make_driver(port, stale_timeout=0.2)
+        driver.configure()
+        driver.activate()
+        assert driver.read().state is ControllerState.ENABLED
+        process.kill()
+        process.wait()
+        with pytest.raises((StaleTelemetry, DriverFault)):
+            wait_until(lambda: driver.write(driver._safe_command()) or driver.read() is None)
+        with contextlib.suppress(DriverFault):
+            driver.close()
+    finally:
+        process.kill()
+        process.wait()
+
+
+class FakeRegister:
+    def __init__(self, value=0):
+        self.value = value
+        self.writes = []
+
+    def read(self):
+        return self.value
+
+    def write(self, value):
+        self.value = value
+        self.writes.append(value)
+
+
+class FakeFifo:
+    """A target-to-host FIFO with nifpga's read(n, timeout_ms) -> (data, elements_remaining)."""
+
+    class ReadValues:
+        def __init__(self, data, remaining):
+            self.data = data
+            self.elements_remaining = remaining
+
+    def __init__(self):
+        self.elements = []
+        self.running = False
+
+    def start(self):
+        self.running = True
+
+    def stop(self):
+        self.running = False
+
+    def read(self, n, timeout_ms=0):
+        data, self.elements = self.elements[:n], self.elements[n:]
+        return self.ReadValues(data, len(self.elements))
+
+
+class FakeSession:
+    """The shape of nifpga.Session: registers and fifos by name, close()."""
+
+    def __init__(self, vendor_id):
+        self.registers = {
+            "Leg Setpoints": FakeRegister([0] * 6),
+            "Heartbeat": FakeRegister(),
+            "Enable": FakeRegister(False),
+            "Vendor ID": FakeRegister(vendor_id),
+            "Product Code": FakeRegister(0x209),
+        }
+        self.fifos = {"Telemetry": FakeFifo()}
+        self.closed = False
+
+    def close(self):
+        self.closed = True
+
+    def push(self, sequence, state=1, faults=0, legs_um=(557_600,) * 6):
+        fields = {
+            "sequence": sequence,
+            "heartbeat_echo": 3,
+            "state": state,
+            "fault_bits": faults,
+            **{f"leg{i + 1}": v for i, v in enumerate(legs_um)},
+            "fx": 1,
+            "fy": 2,
+            "fz": 3,
+            "mx": 4,
+            "my": 5,
+            "mz": 6,
+            "load_stud": -100,
+        }
+        self.fifos["Telemetry"].elements += [fields[name] for name in FIFO_ORDER]
+
+
+FIFO_ORDER = list(reversed(TELEMETRY_FIELDS))
+MAP = {
+    "setpoints": "Leg Setpoints",
+    "heartbeat": "Heartbeat",
+    "enable": "Enable",
+    "vendor_id": "Vendor ID",
+    "product_code": "Product Code",
+    "telemetry_fifo": "Telemetry",
+    "telemetry": FIFO_ORDER,
+    "length_scale": 1e-6,
+    "force_scale": 0.5,
+}
+
+
+def fpga_driver(session, **overrides):
+    config = {"bitfile": "hexapod.lvbitx", "resource": "RIO0", "map": MAP, "stale_timeout": 5.0}
+    config.update(overrides)
+    return HexapodFpgaDriver(config, session_factory=lambda bitfile, resource: session)
+
+
+def test_fpga_map_turns_fifo_records_into_si_telemetry_and_setpoints_into_units():
+    session = FakeSession(vendor_id=0x53545750)
+    session.push(1)
+    driver = fpga_driver(session, watchdog_timeout=30.0)
+    driver.configure()
+    driver.activate()
+    telemetry = driver.read()
+    assert telemetry.leg_lengths == pytest.approx((0.5576,) * 6)
+    assert telemetry.wrench == (0.5, 1.0, 1.5, 2.0, 2.5, 3.0) and telemetry.load_stud == -50.0
+    driver.write(LegLengthCommand((0.5581,) * 6))
+    assert session.registers["Leg Setpoints"].value == [558_100] * 6
+    assert session.registers["Enable"].value is True
+    assert session.registers["Heartbeat"].value == 2  # the hold on activate, then ours
+    driver.close()
+    assert session.registers["Enable"].value is False and session.closed
+
+
+def test_fpga_out_of_order_records_and_fault_bits_are_typed_faults():
+    session = FakeSession(vendor_id=0x53545750)
+    session.push(5)
+    driver = fpga_driver(session)
+    driver.configure()
+    session.push(4)
+    with pytest.raises(OutOfOrderTelemetry):
+        driver.read()
+    session.push(6, state=3, faults=1 << 2)
+    with pytest.raises(DeviceFault, match="leg 3"):
+        driver.read()
+    driver.close()
+
+
+def test_fpga_wrong_vendor_register_is_an_identity_mismatch_and_closes_the_session():
+    session = FakeSession(vendor_id=0x1)
+    with pytest.raises(IdentityMismatch):
+        fpga_driver(session).configure()
+    assert session.closed
+
+
+def test_fpga_map_must_name_every_telemetry_field_once():
+    with pytest.raises(InputError, match="map.telemetry"):
+        parse_map({**MAP, "telemetry": FIFO_ORDER[:-1]}, "hexapod_fpga.map")
+    with pytest.raises(InputError, match="map.enable"):
+        parse_map({k: v for k, v in MAP.items() if k != "enable"}, "hexapod_fpga.map")

@@ -25,7 +25,7 @@ import pinocchio as pin
 
 from stewart_apc.affine import AffineForces, affine_from_platform_wrench
 from stewart_apc.description import Platform
-from stewart_apc.kinematics import as_batch
+from stewart_apc.kinematics import as_batch_of
 from stewart_apc.multibody import ChainState, Multibody, chain_state, load_multibody
 from stewart_apc.pose import cross
 from stewart_apc.urdf import write_urdf
@@ -60,15 +60,15 @@ class RigidModel:
         """Leg forces of legs 1-6 as ``a + B f_r`` for states ``(N, 6)`` or ``(6,)``."""
         state = chain_state(self.multibody, pose, twist, accel)
         n = len(state.q)
-        w_e = np.broadcast_to(as_batch(wrench, 6, "wrench"), (n, 6))
+        w_e = as_batch_of(wrench, n, 6, "wrench")
         model, data = self._model, self._data
         tau = np.empty_like(state.v)
         for k in range(n):
             tau[k] = pin.rnea(model, data, state.q[k], state.v[k], state.a[k])
         W = platform_force(state, tau, self._leg_v, self._force_v, self._moment_v)
+        F_e = w_e[:, :3]
         r_e = state.R @ self.platform.interaction_point
-        W[:, :3] -= w_e[:, :3]
-        W[:, 3:] -= w_e[:, 3:] + cross(r_e, w_e[:, :3])
+        W -= np.concatenate([F_e, w_e[:, 3:] + cross(r_e, F_e)], axis=-1)
         return affine_from_platform_wrench(state.rows[:, :, 2, :], W)
 
 
@@ -83,7 +83,8 @@ def platform_force(
     the platform about o, in O. ``leg_v`` (n, 3) indexes each leg's joints, ``force_v`` and
     ``moment_v`` the free-flyer's; the free-flyer's local wrench turns into O, every leg
     joint's force reaches the platform along its row of G."""
-    W = np.einsum("nkj,nkjc->nc", tau[:, leg_v], state.rows)
-    W[:, :3] += (state.R @ tau[:, force_v, None])[..., 0]
-    W[:, 3:] += (state.R @ tau[:, moment_v, None])[..., 0]
-    return W
+    n = len(tau)
+    legs = tau[:, None, leg_v.ravel()] @ state.rows.reshape(n, -1, 6)
+    # (R f)^T = f^T R^T: the free-flyer's force and moment turn into O in one product
+    free_flyer = np.stack([tau[:, force_v], tau[:, moment_v]], axis=1) @ np.swapaxes(state.R, 1, 2)
+    return legs[:, 0] + free_flyer.reshape(n, 6)

@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from stewart_apc.description import Platform
 from stewart_apc.errors import InputError
-from stewart_apc.kinematics import as_batch
+from stewart_apc.kinematics import as_batch, as_batch_of
 from stewart_apc.pose import cross, dot, rotation_matrix
 from stewart_apc.urdf import PLATFORM_JOINT, embedded_platform, leg_names, parse_urdf_text
 
@@ -44,7 +44,10 @@ class LegChains:
     ``platform_q`` (7,) and ``platform_v`` (6,) index the free-flyer; ``leg_q``/``leg_v``
     (n, 3) the joints ``(u1, u2, actuator)`` of each leg. ``base_joints`` ``A_k`` (n, 3),
     ``frames`` ``U_k`` (n, 3, 3), ``platform_joints`` ``b_k`` (n, 3); ``angle_axis`` (n, 3) complex,
-    ``z_U - i y_U``, so that ``s . angle_axis = cos t2 e^{i t1}``.
+    ``z_U - i y_U``, so that ``s . angle_axis = cos t2 e^{i t1}``. ``tree_index``
+    (9 n + 19,) places ``(q, v, a)`` of every leg joint (leg by leg, then q, v, a, then
+    u1, u2, actuator) and of the free-flyer (``q``, ``v``, ``a``) in ``(q, v, a)``
+    concatenated.
     """
 
     platform_joint: int
@@ -56,6 +59,7 @@ class LegChains:
     frames: np.ndarray
     platform_joints: np.ndarray
     angle_axis: np.ndarray
+    tree_index: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -166,7 +170,9 @@ def chain_state(
         raise InputError("multibody", multibody.model.name, "is not a Stewart tree with legs")
     pose = as_batch(pose, 6, "pose")
     n = len(pose)
-    motion = np.concatenate([_batch(twist, "twist", n), _batch(accel, "acceleration", n)], 1)
+    motion = np.concatenate(
+        [as_batch_of(twist, n, 6, "twist"), as_batch_of(accel, n, 6, "acceleration")], 1
+    )
     motion = motion.reshape(n, 4, 3)  # rows v, omega, a, alpha
 
     R = rotation_matrix(pose[:, 3:])
@@ -207,23 +213,22 @@ def chain_state(
     rows[:, :, 2, :3] = s
     rows[..., 3:] = cross(Rb[:, :, None], rows[..., :3])
 
-    model = multibody.model
-    q = np.zeros((n, model.nq))
-    va = np.zeros((2, n, model.nv))
-    q[:, legs.leg_q] = chain[:, :, 0]
-    va[:, :, legs.leg_v] = chain[:, :, 1:].transpose(2, 0, 1, 3)
-    q[:, legs.platform_q[:3]] = pose[:, :3]
-    q[:, legs.platform_q[3:]] = _quaternion(pose[:, 3:])
     local = motion @ R
-    va[0][:, legs.platform_v] = local[:, :2].reshape(n, 6)
-    va[1][:, legs.platform_v[:3]] = local[:, 2] - cross(local[:, 1], local[:, 0])
-    va[1][:, legs.platform_v[3:]] = local[:, 3]
-    return ChainState(q=q, v=va[0], a=va[1], R=R, rows=rows)
-
-
-def _batch(x: np.ndarray, name: str, n: int) -> np.ndarray:
-    arr = as_batch(x, 6, name)
-    return arr if len(arr) == n else np.broadcast_to(arr, (n, 6))
+    free_flyer = np.concatenate(
+        [
+            pose[:, :3],
+            _quaternion(pose[:, 3:]),
+            local[:, :2].reshape(n, 6),
+            local[:, 2] - cross(local[:, 1], local[:, 0]),
+            local[:, 3],
+        ],
+        1,
+    )
+    # one scatter into (q, v, a) side by side: each indexed assignment costs a microsecond
+    nq, nv = multibody.model.nq, multibody.model.nv
+    tree = np.zeros((n, nq + 2 * nv))
+    tree[:, legs.tree_index] = np.concatenate([chain.reshape(n, -1), free_flyer], 1)
+    return ChainState(q=tree[:, :nq], v=tree[:, nq : nq + nv], a=tree[:, nq + nv :], R=R, rows=rows)
 
 
 def _quaternion(angles: np.ndarray) -> np.ndarray:
@@ -330,16 +335,30 @@ def _leg_chains(
     ids = np.array(ids, dtype=int)
     U = np.array([model.jointPlacements[int(j)].rotation for j in ids[:, 0]])
     b = np.array([c.placement2.translation for c in closures])
+    platform_q = np.arange(7) + model.idx_qs[platform]
+    platform_v = np.arange(6) + model.idx_vs[platform]
+    leg_q = np.array([[model.idx_qs[int(j)] for j in row] for row in ids])
+    leg_v = np.array([[model.idx_vs[int(j)] for j in row] for row in ids])
+    v0, a0 = model.nq, model.nq + model.nv
+    tree_index = np.concatenate(
+        [
+            np.stack([leg_q, v0 + leg_v, a0 + leg_v], axis=1).ravel(),
+            platform_q,
+            v0 + platform_v,
+            a0 + platform_v,
+        ]
+    )
     return LegChains(
         platform_joint=platform,
-        platform_q=np.arange(7) + model.idx_qs[platform],
-        platform_v=np.arange(6) + model.idx_vs[platform],
-        leg_q=np.array([[model.idx_qs[int(j)] for j in row] for row in ids]),
-        leg_v=np.array([[model.idx_vs[int(j)] for j in row] for row in ids]),
+        platform_q=platform_q,
+        platform_v=platform_v,
+        leg_q=leg_q,
+        leg_v=leg_v,
         base_joints=np.array([model.jointPlacements[int(j)].translation for j in ids[:, 0]]),
         frames=U,
         platform_joints=b,
         angle_axis=U[:, :, 2] - 1j * U[:, :, 1],
+        tree_index=tree_index,
     )
 
 

@@ -191,7 +191,7 @@ def chain_state(
 
     # u = U^T s (and its rates); z = u_2 - i u_1 = cos t2 e^{i t1}, so t1 = arg z and its
     # rates are Im(z'/z) and Im(z''/z - (z'/z)^2); u_0 = sin t2
-    u = np.concatenate([s[:, :, None], sd[:, :, None], sdd[:, :, None]], 2) @ legs.frames
+    u = np.stack([s, sd, sdd], 2) @ legs.frames
     z, u0 = u[..., 2] - 1j * u[..., 1], u[..., 0]
     c2 = np.abs(z[..., :1])
     r1 = z[..., 1] / z[..., 0]

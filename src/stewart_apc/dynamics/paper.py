@@ -19,7 +19,7 @@ import numpy as np
 
 from stewart_apc.affine import AffineForces, affine_from_platform_wrench
 from stewart_apc.description import Platform
-from stewart_apc.kinematics import as_batch, leg_geometry, leg_motion, wrench_at_origin
+from stewart_apc.kinematics import as_batch_of, leg_geometry, leg_motion, wrench_at_origin
 from stewart_apc.pose import cross, dot
 
 
@@ -49,13 +49,9 @@ class PaperModel:
         p = self.platform
         geo = leg_geometry(p, pose)
         n = len(geo.lengths)
-        twist = np.broadcast_to(as_batch(twist, 6, "twist"), (n, 6))
-        accel = np.broadcast_to(as_batch(accel, 6, "acceleration"), (n, 6))
-        w_e = (
-            np.zeros((n, 6))
-            if wrench is None
-            else np.broadcast_to(as_batch(wrench, 6, "wrench"), (n, 6))
-        )
+        twist = as_batch_of(twist, n, 6, "twist")
+        accel = as_batch_of(accel, n, 6, "acceleration")
+        w_e = np.zeros((n, 6)) if wrench is None else as_batch_of(wrench, n, 6, "wrench")
         mot = leg_motion(geo, twist, accel)
         g = p.gravity
         s = geo.units

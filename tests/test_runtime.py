@@ -1,0 +1,268 @@
+"""The runtime end to end against the simulated rig: normal runs and every fault path.
+
+Each run starts the simulated rig (its own process), runs the loop for a few seconds and
+checks the outcome and the tick log. Jitter and overruns are reported, never asserted:
+the machine may be loaded.
+"""
+
+import copy
+import csv
+import json
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stewart_apc.drivers import DriverFault, load_driver
+from stewart_apc.errors import InputError
+from stewart_apc.runtime.loop import COLUMNS, StartupFault, run
+from stewart_apc.runtime.rig import rig_from_dict
+from stewart_apc.runtime.simulated_rig import SimulatedRig, simulation_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+CLI = [sys.executable, "-m", "stewart_apc", "run", "--config", str(ROOT / "rigs" / "sim.toml")]
+RIG = tomllib.loads((ROOT / "rigs" / "sim.toml").read_text())
+
+
+def rig_with(**changes):
+    data = copy.deepcopy(RIG)
+    for key, value in changes.items():
+        *path, last = key.split("__")
+        table = data
+        for part in path:
+            table = table.setdefault(part, {})
+        table[last] = value
+    return rig_from_dict(data, "test")
+
+
+def read_log(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == COLUMNS
+    assert all(len(row) == len(COLUMNS) for row in rows[1:])
+    return [dict(zip(COLUMNS, row, strict=True)) for row in rows[1:]]
+
+
+def run_simulated(tmp_path, duration=2.0, at_tick=None, action=None, **changes):
+    rig = rig_with(**changes)
+    simulated = SimulatedRig(simulation_spec(rig))
+    fired = []
+
+    def on_tick(view):
+        if at_tick is not None and view.tick >= at_tick and not fired:
+            fired.append(view.tick)
+            action(simulated)
+
+    try:
+        summary = run(rig, duration, tmp_path / "ticks.csv", simulated.ports, on_tick)
+    finally:
+        simulated.close()
+    rows = read_log(tmp_path / "ticks.csv")
+    ran = [r for r in rows if r["phase"] == "run"]
+    assert len(ran) == summary.ticks
+    return summary, rows, ran
+
+
+def assert_backlash_free(ran, threshold):
+    forces = np.array([[float(r[f"leg_{i}_N"]) for i in range(1, 7)] for r in ran])
+    assert np.all(forces >= threshold), forces.min()
+
+
+def assert_safe(summary, rows, kind):
+    final = summary.final_state
+    assert final.state == "safe"
+    assert summary.faults and summary.faults[0]["kind"] == kind, summary.faults
+    assert final.drives["redundant_leg"] == "disabled"
+    assert rows, "the log lost its rows"
+
+
+@pytest.mark.timeout(90)
+def test_100_hz_run_keeps_every_leg_backlash_free_and_logs_every_tick(tmp_path, inner):
+    summary, rows, ran = run_simulated(tmp_path, 2.5)
+    assert summary.final_state.state == "completed", summary.final_state
+    assert summary.final_state.drives == {"redundant_leg": "disabled", "hexapod": "disabled"}
+    assert summary.ticks + summary.overruns == 250
+    assert_backlash_free(ran, inner.limits.threshold)
+    assert {r["status"] for r in ran} <= {"optimal", "safe"}
+    assert rows[-1]["phase"] == "safe_state"
+    data = summary.as_json()
+    assert set(data) == {
+        "ticks",
+        "rate_hz",
+        "overruns",
+        "jitter_us_p99",
+        "min_margin",
+        "faults",
+        "final_state",
+        "log",
+    }
+    print("100 Hz jitter", summary.jitter, "overruns", summary.overruns)
+
+
+@pytest.mark.timeout(90)
+def test_1_khz_run_of_a_load_case_completes_and_logs(tmp_path, inner):
+    summary, _, ran = run_simulated(
+        tmp_path, 2.0, rate_hz=1000.0, trajectory__case="shear-x", trajectory__duration_scale=0.05
+    )
+    assert summary.final_state.state == "completed", summary.final_state
+    assert summary.ticks + summary.overruns == 2000
+    assert_backlash_free(ran, inner.limits.threshold)
+    poses = np.array([float(r["length_1_m"]) for r in ran])
+    assert np.ptp(poses) > 1e-4  # the platform moved through the load case
+    print("1 kHz jitter", summary.jitter, "overruns", summary.overruns)
+
+
+@pytest.mark.timeout(90)
+def test_epos2_fault_mid_run_ends_in_the_safe_state(tmp_path):
+    trip = lambda rig: rig.inject("redundant_leg", error_code=0x3210)  # noqa: E731 overvoltage
+    summary, rows, _ = run_simulated(tmp_path, 3.0, 50, trip)
+    assert_safe(summary, rows, "DeviceFault")
+    assert "0x3210" in summary.faults[0]["message"]
+    assert summary.final_state.drives["hexapod"] == "disabled"
+    assert not summary.final_state.preload_ramped  # a faulted drive cannot ramp
+    assert 50 <= summary.ticks < 300
+
+
+@pytest.mark.timeout(90)
+def test_load_cell_stall_ends_in_the_safe_state_with_the_preload_ramped(tmp_path, inner):
+    stall = lambda rig: rig.inject("load_cell", stall=True)  # noqa: E731
+    summary, rows, _ = run_simulated(tmp_path, 3.0, 50, stall)
+    assert_safe(summary, rows, "SensorStalled")
+    final = summary.final_state
+    assert final.preload_ramped and abs(final.preload_N - inner.limits.initial) < 10.0
+    assert final.drives["hexapod"] == "disabled"
+    assert any(r["phase"] == "safe_state" for r in rows)
+
+
+@pytest.mark.timeout(90)
+def test_lost_udp_datagrams_are_counted_and_a_burst_is_stale_telemetry(tmp_path):
+    def lose(rig):
+        rig.inject("hexapod", loss=0.2)
+
+    summary, _, _ = run_simulated(tmp_path / "sparse", 1.5, 20, lose)
+    assert summary.final_state.state == "completed", summary.faults
+    assert summary.counters["lost"] > 0
+
+    burst = lambda rig: rig.inject("hexapod", drop=500)  # noqa: E731 half a second at 1 kHz
+    summary, rows, _ = run_simulated(tmp_path / "burst", 3.0, 50, burst)
+    assert_safe(summary, rows, "StaleTelemetry")
+
+
+@pytest.mark.timeout(90)
+def test_reordered_udp_datagrams_end_in_the_safe_state(tmp_path):
+    reorder = lambda rig: rig.inject("hexapod", reorder=1)  # noqa: E731
+    summary, rows, _ = run_simulated(tmp_path, 3.0, 50, reorder)
+    assert_safe(summary, rows, "OutOfOrderTelemetry")
+
+
+@pytest.mark.timeout(90)
+def test_killing_the_peer_process_ends_in_the_safe_state_with_the_log_intact(tmp_path):
+    summary, rows, _ = run_simulated(tmp_path, 3.0, 50, lambda rig: rig.kill())
+    final = summary.final_state
+    assert final.state == "safe"
+    assert summary.faults[0]["kind"] in {
+        "StaleTelemetry",
+        "ConnectionLost",
+        "CommunicationTimeout",
+        "SensorStalled",
+    }
+    # Nobody is left to take the DISABLE: the driver says so instead of claiming success.
+    assert final.drives["hexapod"].startswith("unreachable")
+    assert len(rows) >= 50
+
+
+@pytest.mark.timeout(90)
+def test_a_load_no_preload_can_balance_is_infeasible_and_safe(tmp_path):
+    crush = lambda rig: rig.inject("load", wrench=[0.0, 0.0, -40_000.0, 0.0, 0.0, 0.0])  # noqa: E731
+    summary, rows, ran = run_simulated(tmp_path, 3.0, 50, crush)
+    assert_safe(summary, rows, "Infeasible")
+    assert ran[-1]["status"] == "infeasible"
+
+
+def test_unknown_driver_lists_the_installed_ones():
+    rig = rig_with(drivers__load_cell__driver="amti_usb")
+    with pytest.raises(InputError, match="installed: .*loadcell_serial"):
+        run(
+            rig, 1.0, "unused.csv", {"hexapod": 9, "redundant_leg": "/dev/x", "load_cell": "/dev/y"}
+        )
+
+
+@pytest.mark.timeout(60)
+def test_a_port_that_does_not_exist_is_a_startup_fault(tmp_path):
+    data = copy.deepcopy(RIG)
+    del data["simulation"]
+    data["drivers"]["load_cell"]["port"] = "/dev/does-not-exist"
+    data["drivers"]["hexapod"]["port"] = 9
+    data["drivers"]["redundant_leg"]["port"] = "/dev/does-not-exist-either"
+    with pytest.raises(StartupFault, match="load_cell: ConnectionLost.*does-not-exist"):
+        run(rig_from_dict(data), 1.0, tmp_path / "ticks.csv", None)
+    assert not (tmp_path / "ticks.csv").exists()
+
+
+@pytest.mark.timeout(60)
+def test_wrong_identity_is_a_startup_fault_and_leaves_the_drives_disabled(tmp_path):
+    rig = rig_with(drivers__redundant_leg__product_code=0x1234)
+    simulated = SimulatedRig(simulation_spec(rig))
+    try:
+        with pytest.raises(StartupFault, match="redundant_leg: IdentityMismatch"):
+            run(rig, 1.0, tmp_path / "ticks.csv", simulated.ports)
+        table = {**rig.drivers["hexapod"], "port": simulated.ports["hexapod"]}
+        probe = load_driver("hexapod_udp", table)
+        probe.configure()
+        assert probe.read().state.name == "DISABLED"
+        probe.close()
+    finally:
+        simulated.close()
+
+
+@pytest.mark.timeout(60)
+def test_malformed_load_cell_frames_are_a_startup_fault(tmp_path):
+    rig = rig_with(drivers__load_cell__layout={"format": "ascii"})
+    spec = simulation_spec(rig_with())  # the peer keeps streaming binary frames
+    simulated = SimulatedRig(spec)
+    try:
+        with pytest.raises(StartupFault, match="load_cell") as caught:
+            run(rig, 1.0, tmp_path / "ticks.csv", simulated.ports)
+        assert isinstance(caught.value.fault, DriverFault)
+    finally:
+        simulated.close()
+
+
+@pytest.mark.timeout(90)
+def test_cli_run_prints_the_json_summary(tmp_path):
+    log = tmp_path / "cli.csv"
+    done = subprocess.run(
+        [
+            *CLI,
+            "--duration",
+            "1",
+            "--json",
+            "--log",
+            str(log),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=80,
+        cwd=tmp_path,
+    )
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    assert data["final_state"]["state"] == "completed" and data["log"] == str(log)
+    assert len(read_log(log)) >= data["ticks"]
+
+
+def test_cli_bad_rate_is_one_line_and_exit_code_2(tmp_path):
+    done = subprocess.run(
+        [
+            *CLI,
+            "--rate",
+            "5000",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "--rate" in done.stderr

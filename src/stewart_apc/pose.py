@@ -50,13 +50,21 @@ def _rotation_one(rx: float, ry: float, rz: float) -> np.ndarray:
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a x b`` over the last axis (broadcasting); several times faster than ``np.cross``
     on small arrays."""
-    # The outer product a b^T contracted with the Levi-Civita symbol: two numpy calls where
-    # index gathers take seven. The symbol's entries are 0 and +-1, so every component is
-    # a_j b_k - a_k b_j rounded once, exactly as written out.
+    if a.size + b.size > _SMALL:
+        # Batches: index gathers touch each element once per term, the outer product thrice.
+        return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
+    # One control tick: the outer product a b^T contracted with the Levi-Civita symbol is
+    # two numpy calls where the gathers take seven. The symbol's entries are 0 and +-1, so
+    # every component is a_j b_k - a_k b_j rounded once, as in the gathers.
     outer = a[..., :, None] * b[..., None, :]
     return outer.reshape(*outer.shape[:-2], 9) @ _LEVI_CIVITA
 
 
+# Operand sizes up to which call overhead, not memory traffic, sets the cost.
+_SMALL = 256
+# Index arrays, not lists: numpy takes a faster path for them.
+_NEXT = np.array([1, 2, 0])
+_PREV = np.array([2, 0, 1])
 # _LEVI_CIVITA[3 j + k, i] = epsilon_ijk
 _LEVI_CIVITA = np.zeros((9, 3))
 _LEVI_CIVITA[[5, 6, 1], [0, 1, 2]] = 1.0

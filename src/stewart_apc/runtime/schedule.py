@@ -35,10 +35,6 @@ class FixedRateSchedule:
         self.index += 1 + skipped
         return late
 
-    def elapsed(self) -> float:
-        """Scheduled time of the tick just started (s from the first)."""
-        return (self.index - 1) * self.period
-
 
 @dataclass(frozen=True, slots=True)
 class Jitter:

@@ -3,9 +3,9 @@ environment (Figs. 10, 11).
 
 The trajectory and the environment's wrench are computed for the whole run at once; the
 dynamics model turns them into the affine model :math:`f = a + B f_r` in one batch (as in
-the paper, Eq. 15 with the measured wrench). The strategy then runs tick by tick, exactly
-as it would on the rig, on the *measured* wrench (optional load-cell noise and a one-tick
-delay), while the legs feel the *true* one.
+the paper, Eq. 15 with the measured wrench). The strategy then runs tick by tick through
+the runtime's own :func:`~stewart_apc.control_tick.solve_preload`, on the *measured*
+wrench (optional load-cell noise and a one-tick delay), while the legs feel the *true* one.
 """
 
 from __future__ import annotations
@@ -15,11 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from stewart_apc.control_tick import solve_preload
 from stewart_apc.description import Platform
 from stewart_apc.dynamics import make_model
 from stewart_apc.environment import StiffEnvironment
 from stewart_apc.errors import InputError
-from stewart_apc.preload import PreloadProblem, Status, Strategy
+from stewart_apc.preload import Status, Strategy
 from stewart_apc.trajectories import LoadCase, platform_trajectory
 
 # Table 4's stiffness is lost. These values (N/mm, N*m/deg) make the x-shear case's optimal
@@ -132,16 +133,14 @@ def simulate_optimisation(
     previous = None
     sign = "auto"
     for k in range(n):
-        problem = PreloadProblem(seen.a[k], seen.B[k], platform.limits, previous, sign)
         started = time.perf_counter()
-        solution = strategy.solve(problem)
+        solution, _, sign = solve_preload(
+            strategy, seen.a[k], seen.B[k], platform.limits, previous, sign
+        )
         solve_us[k] = (time.perf_counter() - started) * 1e6
         preload[k] = previous = solution.preload
         status[k] = solution.status.value
         margin[k] = solution.margin
-        if sign == "auto":
-            # Eq. 1 fixes each leg's sign for the whole task: the first tick chooses it.
-            sign = "compression" if solution.leg_forces.sum() >= 0 else "tension"
         if progress is not None:
             progress(k + 1, n)
     return OptimisationRun(

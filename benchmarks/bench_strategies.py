@@ -3,7 +3,10 @@
 The problems are quasi-static ticks (Eq. 15) of the paper's upper-space platform at poses
 near home under random wrenches (hundreds of N, tens of N m). Every strategy and the
 baseline solve the same list in the same run; the baseline is ``scipy.optimize.minimize``
-(SLSQP) on Eqs. 16-18, once per sign pattern, keeping the cheaper feasible answer.
+(SLSQP) on Eqs. 16-18, once per sign pattern, keeping the cheaper feasible answer. The
+``full_tick_rigid_interval`` entry is one whole control tick: the exact rigid model's
+``(a, B)`` for one state, the problem and the interval solve, against the same tick with
+SLSQP. ``ratio`` is baseline / ours: how many times faster.
 
     python benchmarks/bench_strategies.py [--json] [--problems 200] [--repeats 5]
 """
@@ -20,6 +23,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from stewart_apc.description import load_platform
+from stewart_apc.dynamics.rigid import RigidModel
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.preload import PreloadProblem, available_strategies, load_strategy
 
@@ -92,12 +96,42 @@ def run(n_problems: int, repeats: int) -> dict:
         work = ticks if name == "incremental" else problems
         strategy.solve(work[0])
         us = median_us(strategy.solve, work, repeats)
-        out[name] = {
-            "median_us": round(us, 2),
-            "baseline_median_us": round(baseline, 2),
-            "ratio": round(us / baseline, 4),
-        }
+        out[name] = figures(us, baseline)
+    out["full_tick_rigid_interval"] = full_tick(interval, repeats)
     return out
+
+
+def figures(us: float, baseline: float) -> dict:
+    return {
+        "median_us": round(us, 2),
+        "baseline_median_us": round(baseline, 2),
+        "ratio": round(baseline / us, 2),
+    }
+
+
+def full_tick(interval, repeats: int, n: int = 100, seed: int = 11) -> dict:
+    """Rigid-model (a, B) of one state, then the preload: interval against SLSQP."""
+    platform = load_platform("paper-upper")
+    model = RigidModel(platform)
+    rng = np.random.default_rng(seed)
+    states = [
+        (
+            platform.home + rng.uniform(-1, 1, 6) * [0.01, 0.01, 0.01, 0.05, 0.05, 0.05],
+            rng.normal(size=6) * [0.05, 0.05, 0.05, 0.2, 0.2, 0.2],
+            rng.normal(size=6) * [0.5, 0.5, 0.5, 2, 2, 2],
+            rng.uniform(-1, 1, 6) * [300, 300, 300, 20, 20, 20],
+        )
+        for _ in range(n)
+    ]
+
+    def tick(state, solve):
+        forces = model.affine(*state)
+        return solve(PreloadProblem.from_affine(forces, platform.limits))
+
+    tick(states[0], interval.solve)
+    ours = median_us(lambda s: tick(s, interval.solve), states, repeats)
+    baseline = median_us(lambda s: tick(s, slsqp), states, max(1, repeats // 2))
+    return figures(ours, baseline)
 
 
 def main() -> None:
@@ -114,11 +148,11 @@ def main() -> None:
     from rich.table import Table
 
     table = Table(title="preload strategies: median solve time per tick (SLSQP baseline)")
-    for col in ("strategy", "median (us)", "SLSQP median (us)", "ratio"):
+    for col in ("strategy", "median (us)", "SLSQP median (us)", "speed-up"):
         table.add_column(col, justify="right")
     for name, r in results.items():
         table.add_row(
-            name, f"{r['median_us']:.1f}", f"{r['baseline_median_us']:.1f}", f"{r['ratio']:.4f}"
+            name, f"{r['median_us']:.1f}", f"{r['baseline_median_us']:.1f}", f"{r['ratio']:.1f}x"
         )
     Console().print(table)
 

@@ -27,12 +27,22 @@ from stewart_apc.sim.experiment import (
     plant_platform,
     simulate_experiment,
 )
-from stewart_apc.trajectories import EXPERIMENT_CASES
+from stewart_apc.trajectories import EXPERIMENT_CASES, LoadCase
 
 # Shear x at 50 times the paper's speed: 3 s of protocol, three haversine cycles.
 FAST_SHEAR_X = EXPERIMENT_CASES["shear-x"].scaled(0.02)
 # Without the dead mass, shear x takes leg 3 through zero load, as the paper's DMP run did.
 NO_DEAD_MASS = ExperimentSettings(dead_mass=0.0)
+# Encoders that do not count, and no torque ripple.
+IDEAL = BallscrewParams(motor_counts=0.0, linear_resolution=0.0, ripple_torque=0.0)
+# A 5 um lift of the platform in 2 s: the motors turn through a few encoder counts.
+NUDGE = LoadCase("nudge", 2, 5e-6, frequency=0.5, cycles=1.0, waveform="haversine")
+
+
+def ripple(forces: np.ndarray, window: int = 50) -> np.ndarray:
+    """Peak-to-peak of each leg's force about its 50 ms moving mean (N)."""
+    mean = np.stack([np.convolve(f, np.ones(window) / window, "same") for f in forces.T], 1)
+    return np.ptp((forces - mean)[window:-window], axis=0)
 
 
 @pytest.fixture(scope="module")
@@ -75,16 +85,82 @@ def test_specimen_wrench_is_the_stiff_environment(platform):
 
 def test_contact_pushes_only_outside_the_gap():
     half, k, c = 25e-6, 50e6, 2e3
-    assert contact_force(10e-6, 1.0, half, k, c) == 0.0
-    assert contact_force(-10e-6, -1.0, half, k, c) == 0.0
-    assert contact_force(27e-6, 0.0, half, k, c) == pytest.approx(100.0)
-    assert contact_force(-27e-6, 0.0, half, k, c) == pytest.approx(-100.0)
+    assert contact_force(10e-6, 1.0, half, k, c, 0.0) == 0.0
+    assert contact_force(-10e-6, -1.0, half, k, c, 0.0) == 0.0
+    assert contact_force(27e-6, 0.0, half, k, c, 0.0) == pytest.approx(100.0)
+    assert contact_force(-27e-6, 0.0, half, k, c, 0.0) == pytest.approx(-100.0)
     # separating fast: the damper would pull, the contact does not
-    assert contact_force(26e-6, -1.0, half, k, c) == 0.0
+    assert contact_force(26e-6, -1.0, half, k, c, 0.0) == 0.0
+
+
+def test_hertz_contact_matches_its_closed_form():
+    leg = BallscrewParams()
+    k_h, half = leg.hertz_constant, 0.5 * leg.backlash
+    assert k_h == pytest.approx((50e6 / (1.5 * 1500.0 ** (1 / 3))) ** 1.5)
+    for x in (1e-7, 3e-6, 2e-5):
+        assert contact_force(half + x, 0.0, half, leg.stiffness, 0.0, k_h) == pytest.approx(
+            k_h * x**1.5
+        )
+        assert contact_force(-half - x, 0.0, half, leg.stiffness, 0.0, k_h) == pytest.approx(
+            -k_h * x**1.5
+        )
+    # stiffness 1.5 K_h^(2/3) F^(1/3): the rated 50 N/um at 1.5 kN, softer below
+    x = leg.compression(np.array([1500.0, 80.0]))
+    h = 1e-10
+    stiffness = [
+        (
+            contact_force(half + xi + h, 0, half, 0, 0, k_h)
+            - contact_force(half + xi - h, 0, half, 0, 0, k_h)
+        )
+        / (2 * h)
+        for xi in x
+    ]
+    assert stiffness[0] == pytest.approx(50e6, rel=1e-6)
+    assert stiffness[1] == pytest.approx(50e6 * (80.0 / 1500.0) ** (1 / 3), rel=1e-6)
+    np.testing.assert_allclose(leg.compression(np.array([-80.0])), -x[1:])
+
+
+def test_motor_encoder_counts_dither_the_legs_within_a_count_without_contact_loss(platform):
+    ideal = simulate_experiment(platform, NUDGE, "dmp", ExperimentSettings(leg=IDEAL, settle=0.2))
+    counts = replace(IDEAL, motor_counts=4000.0)
+    run = simulate_experiment(platform, NUDGE, "dmp", ExperimentSettings(leg=counts, settle=0.2))
+    assert np.all(ripple(ideal.leg_forces) < 0.1)
+    # hunting about a count: 0.635 um at the nut, at most 32 N on the 50 N/um contact
+    assert np.all((ripple(run.leg_forces) > 2.0) & (ripple(run.leg_forces) < 32.0))
+    assert run.min_abs_leg_force > 80.0  # the 180 N dead mass keeps every leg near 100 N
+    assert run.contact_openings.sum() == 0 and run.sign_changes.sum() == 0
+    assert np.all(run.rms_um > 3 * ideal.rms_um)
+
+
+def test_hertzian_softening_at_low_load_narrows_the_servo_margin_to_instability(platform):
+    # Gravity at 0.3 g with the dead mass's inertia kept: the platform weighs as much, each
+    # leg carries about 30 N at rest. The linear contact is stable there; the Hertzian one,
+    # softer by (30 / 1500)^(1/3) = 0.27, is not.
+    light = replace(platform, gravity=0.3 * np.asarray(platform.gravity))
+    hold = LoadCase("hold", 0, 0.0, frequency=10.0, cycles=1.0, waveform="haversine")
+    linear = ExperimentSettings(leg=BallscrewParams(hertz_load=0.0), dead_mass=54.0, settle=0.01)
+    simulate_experiment(light, hold, "dmp", linear)
+    with pytest.raises(InputError, match="unstable"):
+        simulate_experiment(light, hold, "dmp", replace(linear, leg=BallscrewParams()))
+
+
+def test_dead_mass_legs_in_the_problem_region_chatter_on_their_flank(platform):
+    # Bending x at five times the paper's speed: the 180 N dead mass leaves legs 3 and 4
+    # under about 60 N for part of each cycle; their nuts bounce on the flank without
+    # crossing the gap, while APC keeps every leg loaded.
+    case = EXPERIMENT_CASES["bending-x"].scaled(0.2)
+    dmp = simulate_experiment(platform, case, "dmp")
+    apc = simulate_experiment(platform, case, "apc")
+    assert np.all(dmp.contact_openings[[2, 3]] > 100)
+    assert dmp.contact_openings[[0, 1, 4, 5]].sum() == 0
+    assert dmp.sign_changes.sum() == 0
+    assert apc.contact_openings.sum() == 0 and apc.sign_changes.sum() == 0
+    assert dmp.rms_um[0] > 5 * apc.rms_um[0]
 
 
 def test_without_backlash_dead_mass_and_apc_track_alike(platform):
-    settings = replace(NO_DEAD_MASS, leg=BallscrewParams(backlash=0.0))
+    # A linear contact: Hertz's law has no stiffness at zero load even without a gap.
+    settings = replace(NO_DEAD_MASS, leg=BallscrewParams(backlash=0.0, hertz_load=0.0))
     dmp = simulate_experiment(platform, FAST_SHEAR_X, "dmp", settings)
     apc = simulate_experiment(platform, FAST_SHEAR_X, "apc", settings)
     assert dmp.rms_um[0] == pytest.approx(apc.rms_um[0], rel=0.05)
@@ -163,6 +239,7 @@ def test_cli_prints_the_summary(capsys):
         "rms_arcsec",
         "min_abs_leg_force",
         "leg_sign_changes",
+        "contact_openings",
         "max_load",
     }
     assert out["case"] == "shear-x" and out["leg_sign_changes"] == 0

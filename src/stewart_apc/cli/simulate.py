@@ -210,7 +210,9 @@ def register_experiment(sub: argparse._SubParsersAction) -> None:
         "deform a stiff specimen through a haversine load case, preloaded by a 180 N dead "
         "mass (dmp) or by the redundant leg under active preload control (apc). Prints the "
         "RMS pose tracking errors (um, arcsec), the smallest |leg force|, the number of leg "
-        "force sign changes and the largest load on the case's axis.",
+        "force sign changes and of contact openings (a loaded flank coming free) and the "
+        "largest load on the case's axis. The legs count on their encoders (4000 counts/rev "
+        "motor, 0.5 um linear), ripple, and the nut's balls touch by Hertz's law.",
         epilog=example_epilog(
             "stewart-apc simulate experiment --case shear-x --preload apc --json",
             "stewart-apc simulate experiment --case shear-x --preload both "
@@ -323,7 +325,7 @@ def table7(rows: list[dict], title: str) -> Table:
     t = Table(title=title)
     for head in ("case", "preload", "max load", "Tx um", "Ty um", "Tz um"):
         t.add_column(head, justify="right")
-    for head in ("Rx arcsec", "Ry arcsec", "Rz arcsec", "min |f| N", "sign changes"):
+    for head in ("Rx arcsec", "Ry arcsec", "Rz arcsec", "min |f| N", "sign changes", "openings"):
         t.add_column(head, justify="right")
     for r in rows:
         ours = [*r["rms_um"], *r["rms_arcsec"]]
@@ -335,6 +337,7 @@ def table7(rows: list[dict], title: str) -> Table:
             *cells,
             f"{r['min_abs_leg_force']:.0f}",
             str(r["leg_sign_changes"]),
+            str(r["contact_openings"]),
         )
     t.caption = "ours (paper's); Table 7 of the paper in parentheses"
     return t

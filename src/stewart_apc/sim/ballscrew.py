@@ -16,11 +16,23 @@ screw, nut and bearings. With :math:`\delta_i = n_i - l_i`,
     \end{cases}
 
 (compression positive: the nut pushes the piston out). The contact only pushes, so the
-damper never pulls the flanks together. The motor:
+damper never pulls the flanks together. With a Hertzian reference load :math:`F_h > 0` the
+spring term :math:`k_s x` (:math:`x` the flank's penetration past the gap) becomes the
+ball contact's :math:`K_h x^{3/2}`, whose stiffness :math:`\tfrac32 K_h x^{1/2}
+= \tfrac32 K_h^{2/3} F^{1/3}` equals :math:`k_s` at :math:`F = F_h`:
 
-.. math:: J_m \ddot\theta_i = \tau_i - B_m \dot\theta_i - \tau_c\,\mathrm{sgn}(\dot\theta_i) - L f_i
+.. math:: K_h = \left(\frac{k_s}{1.5\,F_h^{1/3}}\right)^{3/2} .
 
-with Coulomb friction as a set-valued law (the rotor sticks when the step's friction impulse
+The motor:
+
+.. math::
+
+    J_m \ddot\theta_i = \tau_i + \tau_r \sin(N_r\theta_i + \varphi_i) - B_m \dot\theta_i
+      - \tau_c\,\mathrm{sgn}(\dot\theta_i) - L f_i
+
+with a torque ripple (cogging plus commutation ripple) of amplitude :math:`\tau_r` and
+:math:`N_r` cycles per revolution, and Coulomb friction
+as a set-valued law (the rotor sticks when the step's friction impulse
 can stop it), so it holds still without a regularising slope. The platform:
 
 .. math:: M_{red}\,\dot V = J^T f + J_7^T f_7 + W_{spec} - h ,
@@ -35,10 +47,15 @@ Jacobians held over a 100 Hz tick, and the pose integrated as a small world-fram
 Control, per leg, every control period ``T`` (10 kHz), kinematics-based as on the rig: the
 outer loop on the linear encoder (the piston) gives a nut velocity reference from the
 desired length :math:`l_d` (inverse kinematics at 1 kHz) and its rate,
-:math:`v_r = \dot l_d + K_{po} e + K_{io}\int e`, :math:`e = l_d - l`; the inner loop on the
-motor encoder is a PI on the rotor speed (backward difference of the encoder angle),
+:math:`v_r = \dot l_d + K_{po} e + K_{io}\int e`, :math:`e = l_d - \hat l`; the inner loop on
+the motor encoder is a PI on the rotor speed (backward difference of the encoder angle),
 :math:`\tau = K_{pv} e_\omega + K_{iv}\int e_\omega`, :math:`e_\omega = v_r/L - \hat\omega`,
-saturated at the torque limit with conditional integration. The torque is held over the
+saturated at the torque limit with conditional integration. Both encoders count: with a
+count :math:`q` and a phase :math:`\phi \in [0, 1)` (where the reading sits within a count
+at power-up), :math:`\hat l = l_0 + q_l\lfloor (l - l_0)/q_l + \phi_l\rfloor` about the
+length :math:`l_0` the encoder was zeroed at, and
+:math:`\hat\theta = q_m\lfloor\theta/q_m + \phi_m\rfloor`; a zero count is an ideal
+encoder. The torque is held over the
 ``substeps`` plant steps of a control period (semi-implicit Euler).
 """
 
@@ -67,13 +84,23 @@ STATE_SIZE = 48
     P_STIFFNESS,
     P_CONTACT_DAMPING,
     P_TORQUE_LIMIT,
+    P_HERTZ,
+    P_MOTOR_COUNT,
+    P_LINEAR_COUNT,
+    P_RIPPLE,
+    P_RIPPLE_ORDER,
     P_KPO,
     P_KIO,
     P_KPV,
     P_KIV,
     P_PERIOD,
     P_SUBSTEPS,
-) = range(14)
+) = range(19)
+
+# Rows of the per-leg constants the kernel reads: the nut's offset (m), the length the linear
+# encoder was zeroed at (m), the phases of the linear and motor encoders within a count, and
+# the ripple's phase (rad).
+L_OFFSET, L_ZERO, L_LINEAR_PHASE, L_MOTOR_PHASE, L_RIPPLE_PHASE = range(5)
 
 
 @dataclass(frozen=True)
@@ -85,9 +112,23 @@ class BallscrewParams:
     - ``motor_damping`` (N m s/rad): 0.005, as Table 5.
     - ``coulomb_torque`` (N m): 0.01, screw, nut and seal drag; 25 N at the nut.
     - ``backlash`` (m): 0.05 mm, the paper's figure, the full gap between the flanks.
-    - ``stiffness`` (N/m): 50 N/um, screw, nut and bearings in series.
+    - ``stiffness`` (N/m): 50 N/um, screw, nut and bearings in series; with a Hertzian
+      contact, the stiffness at ``hertz_load``.
+    - ``hertz_load`` (N): 1.5 kN, where the ball contact's stiffness is ``stiffness``
+      (ballscrew catalogues quote the nut's stiffness near a third of the dynamic load
+      rating; Table 4's 4 kN leg limit stands for the rating). Below it the contact softens
+      as ``F^(1/3)``: 19 N/um at 80 N, 9 N/um at 10 N. 0 is the linear contact.
     - ``damping`` (N s/m): 2 kN s/m, about 4 % of critical on the platform's modes.
     - ``torque_limit`` (N m): 2, the amplifier's peak current through the motor constant.
+    - ``motor_counts`` (per rev): 4000, the BM250's 1000-line encoder decoded x4 by the
+      FPGA: 1.571 mrad, 0.635 um at the nut. 0 is an ideal encoder.
+    - ``linear_resolution`` (m): 0.5 um, a 20 um-pitch optical scale interpolated x40 (the
+      coarse end of the 0.1-0.5 um such readheads offer; the paper does not name the
+      rig's). 0 is an ideal encoder.
+    - ``ripple_torque`` (N m) 0.01 at ``ripple_cycles`` 24 per rev: cogging and commutation
+      ripple of a slotted brushless servo, about 1 % of a BM250's 1 N m continuous torque,
+      at the sixth electrical harmonic of an 8-pole rotor (also the cogging order of a
+      24-slot stator); 25 N at the nut.
     """
 
     lead: float = 0.404e-3
@@ -96,14 +137,34 @@ class BallscrewParams:
     coulomb_torque: float = 0.01
     backlash: float = 0.05e-3
     stiffness: float = 50e6
+    hertz_load: float = 1500.0
     damping: float = 2e3
     torque_limit: float = 2.0
+    motor_counts: float = 4000.0
+    linear_resolution: float = 0.5e-6
+    ripple_torque: float = 0.01
+    ripple_cycles: float = 24.0
 
     def __post_init__(self) -> None:
         _check_fields(
             self,
             positive=("lead", "motor_inertia", "stiffness", "torque_limit"),
         )
+
+    @property
+    def hertz_constant(self) -> float:
+        """:math:`K_h` (N/m^1.5) of the module docstring; 0 for the linear contact."""
+        if self.hertz_load == 0.0:
+            return 0.0
+        return (self.stiffness / (1.5 * self.hertz_load ** (1.0 / 3.0))) ** 1.5
+
+    def compression(self, force: np.ndarray) -> np.ndarray:
+        """The flank penetration (m) past the gap that carries ``force`` (N) at rest, signed
+        as the force."""
+        f = np.abs(np.asarray(force, dtype=float))
+        k_h = self.hertz_constant
+        x = f / self.stiffness if k_h == 0.0 else (f / k_h) ** (2.0 / 3.0)
+        return np.sign(force) * x
 
 
 @dataclass(frozen=True)
@@ -166,6 +227,11 @@ def pack_params(leg: BallscrewParams, gains: ServoGains) -> np.ndarray:
             leg.stiffness,
             leg.damping,
             leg.torque_limit,
+            leg.hertz_constant,
+            2.0 * math.pi / leg.motor_counts if leg.motor_counts > 0.0 else 0.0,
+            leg.linear_resolution,
+            leg.ripple_torque,
+            leg.ripple_cycles,
             gains.position_kp,
             gains.position_ki,
             gains.velocity_kp,
@@ -198,32 +264,48 @@ class HeldTick:
 
 
 @njit(cache=True)
-def contact_force(delta: float, rate: float, half_gap: float, k: float, c: float) -> float:
-    """The nut-piston force of the module docstring: zero in the gap, only pushing."""
+def contact_force(
+    delta: float, rate: float, half_gap: float, k: float, c: float, k_h: float
+) -> float:
+    """The nut-piston force of the module docstring: zero in the gap, only pushing; linear
+    in the penetration for ``k_h == 0``, Hertzian (``k_h x^1.5``) otherwise."""
     if delta > half_gap:
-        f = k * (delta - half_gap) + c * rate
+        x = delta - half_gap
+        f = (k * x if k_h == 0.0 else k_h * x * math.sqrt(x)) + c * rate
         return f if f > 0.0 else 0.0
     if delta < -half_gap:
-        f = k * (delta + half_gap) + c * rate
+        x = -half_gap - delta
+        f = -(k * x if k_h == 0.0 else k_h * x * math.sqrt(x)) + c * rate
         return f if f < 0.0 else 0.0
     return 0.0
 
 
 @njit(cache=True)
-def _servo(s, p, l_d, l_d_rate, jacobian, lengths):
-    """One control sample: both loops of every leg; the torque goes to ``s[TORQUE:]``."""
+def _count(value: float, count: float, phase: float) -> float:
+    """An encoder's reading of ``value``: whole counts, ``phase`` of a count off zero."""
+    if count == 0.0:
+        return value
+    return count * math.floor(value / count + phase)
+
+
+@njit(cache=True)
+def _servo(s, p, legs, l_d, l_d_rate, jacobian, lengths):
+    """One control sample: both loops of every leg on the encoders' counts; the torque goes
+    to ``s[TORQUE:]`` and the motor encoder's reading to ``s[THETA_PREV:]``."""
     lead, period = p[P_LEAD], p[P_PERIOD]
     kpo, kio, kpv, kiv = p[P_KPO], p[P_KIO], p[P_KPV], p[P_KIV]
-    limit = p[P_TORQUE_LIMIT]
+    limit, q_l, q_m = p[P_TORQUE_LIMIT], p[P_LINEAR_COUNT], p[P_MOTOR_COUNT]
     for i in range(6):
-        length = lengths[i]
+        length = lengths[i] - legs[L_ZERO, i]
         for j in range(6):
             length += jacobian[i, j] * s[DX + j]
-        error = l_d[i] - length
+        reading = legs[L_ZERO, i] + _count(length, q_l, legs[L_LINEAR_PHASE, i])
+        error = l_d[i] - reading
         s[OUTER_I + i] += period * error
         v_ref = l_d_rate[i] + kpo * error + kio * s[OUTER_I + i]
-        speed = (s[THETA + i] - s[THETA_PREV + i]) / period
-        s[THETA_PREV + i] = s[THETA + i]
+        angle = _count(s[THETA + i], q_m, legs[L_MOTOR_PHASE, i])
+        speed = (angle - s[THETA_PREV + i]) / period
+        s[THETA_PREV + i] = angle
         e_w = v_ref / lead - speed
         integral = s[INNER_I + i] + period * e_w
         torque = kpv * e_w + kiv * integral
@@ -237,11 +319,12 @@ def _servo(s, p, l_d, l_d_rate, jacobian, lengths):
 
 
 @njit(cache=True)
-def _plant_step(s, p, offset, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch):
+def _plant_step(s, p, legs, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch):
     """One semi-implicit Euler step of motors and platform. ``scratch`` (18,) receives the
     leg forces (0:6) and the specimen wrench at ``r`` (6:12); 12:18 is the platform load."""
     lead, inertia, damping, coulomb = p[P_LEAD], p[P_INERTIA], p[P_DAMPING], p[P_COULOMB]
-    half_gap, k, c = p[P_HALF_GAP], p[P_STIFFNESS], p[P_CONTACT_DAMPING]
+    half_gap, k, c, k_h = p[P_HALF_GAP], p[P_STIFFNESS], p[P_CONTACT_DAMPING], p[P_HERTZ]
+    ripple, cycles = p[P_RIPPLE], p[P_RIPPLE_ORDER]
     # held_vec: bias 0:6, J7 6:12, specimen wrench 12:18, stiffness 18:24, damping 24:30,
     # arm 30:33
     forces = scratch[0:6]
@@ -253,8 +336,8 @@ def _plant_step(s, p, offset, dt, f7, held_vec, inv_mass, jacobian, lengths, scr
         for j in range(6):
             length += jacobian[i, j] * s[DX + j]
             rate += jacobian[i, j] * s[TWIST + j]
-        delta = lead * s[THETA + i] + offset[i] - length
-        f = contact_force(delta, lead * s[OMEGA + i] - rate, half_gap, k, c)
+        delta = lead * s[THETA + i] + legs[L_OFFSET, i] - length
+        f = contact_force(delta, lead * s[OMEGA + i] - rate, half_gap, k, c, k_h)
         forces[i] = f
     rx, ry, rz = held_vec[30], held_vec[31], held_vec[32]
     dpx, dpy, dpz = s[DX + 3], s[DX + 4], s[DX + 5]
@@ -295,10 +378,10 @@ def _plant_step(s, p, offset, dt, f7, held_vec, inv_mass, jacobian, lengths, scr
         s[DX + j] += dt * s[TWIST + j]
     impulse = coulomb * dt / inertia
     for i in range(6):
-        w = (
-            s[OMEGA + i]
-            + dt * (s[TORQUE + i] - damping * s[OMEGA + i] - lead * forces[i]) / inertia
-        )
+        torque = s[TORQUE + i] - damping * s[OMEGA + i] - lead * forces[i]
+        if ripple != 0.0:
+            torque += ripple * math.sin(cycles * s[THETA + i] + legs[L_RIPPLE_PHASE, i])
+        w = s[OMEGA + i] + dt * torque / inertia
         if w > impulse:
             w -= impulse
         elif w < -impulse:
@@ -310,21 +393,21 @@ def _plant_step(s, p, offset, dt, f7, held_vec, inv_mass, jacobian, lengths, scr
 
 
 @njit(cache=True)
-def control_sample(s, p, offset, l_d, l_d_rate, f7, held_vec, inv_mass, jacobian, lengths):
+def control_sample(s, p, legs, l_d, l_d_rate, f7, held_vec, inv_mass, jacobian, lengths):
     """One control period: servo, then ``substeps`` plant steps (for linearisation)."""
     scratch = np.empty(18)
-    _servo(s, p, l_d, l_d_rate, jacobian, lengths)
+    _servo(s, p, legs, l_d, l_d_rate, jacobian, lengths)
     n = int(p[P_SUBSTEPS])
     dt = p[P_PERIOD] / n
     for _ in range(n):
-        _plant_step(s, p, offset, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch)
+        _plant_step(s, p, legs, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch)
 
 
 @njit(cache=True)
 def advance_tick(
     s,
     p,
-    offset,
+    legs,
     l_d,
     l_d_rate,
     f7_start,
@@ -335,17 +418,21 @@ def advance_tick(
     lengths,
     last_sign,
     sign_changes,
+    loaded,
+    openings,
     min_abs,
     rec_dx,
     rec_force,
     rec_wrench,
 ):
     """One tick: ``len(l_d)`` kinematics samples (1 kHz, desired lengths ``l_d`` and rates
-    held), each ``samples`` control periods of ``substeps`` plant steps. ``f7`` goes
-    linearly from ``f7_start`` to ``f7_end``. Counts each leg's sign changes into
-    ``sign_changes`` (``last_sign`` carries the last non-zero sign across ticks), keeps the
-    smallest ``|f_i|`` in ``min_abs[0]`` and records ``dx``, leg forces and the specimen
-    wrench at the end of each kinematics sample."""
+    held; ``legs`` the per-leg constants, rows ``L_*``), each ``samples`` control periods
+    of ``substeps`` plant steps. ``f7`` goes linearly from ``f7_start`` to ``f7_end``.
+    Counts each leg's sign changes into ``sign_changes`` (``last_sign`` carries the last
+    non-zero sign across ticks) and its contact openings, a loaded flank coming free, into
+    ``openings`` (``loaded`` carries whether it was in contact), keeps the smallest
+    ``|f_i|`` in ``min_abs[0]`` and records ``dx``, leg forces and the specimen wrench at
+    the end of each kinematics sample."""
     scratch = np.empty(18)
     forces = scratch[0:6]
     wrench = scratch[6:12]
@@ -358,13 +445,19 @@ def advance_tick(
     step = 0
     for m in range(n_kin):
         for _ in range(samples):
-            _servo(s, p, l_d[m], l_d_rate[m], jacobian, lengths)
+            _servo(s, p, legs, l_d[m], l_d_rate[m], jacobian, lengths)
             for _ in range(n_sub):
                 f7 = f7_start + (f7_end - f7_start) * (step + 0.5) / total
-                _plant_step(s, p, offset, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch)
+                _plant_step(s, p, legs, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch)
                 step += 1
                 for i in range(6):
                     f = forces[i]
+                    if f == 0.0:
+                        if loaded[i]:
+                            openings[i] += 1
+                        loaded[i] = False
+                    else:
+                        loaded[i] = True
                     if f > 0.0:
                         if last_sign[i] < 0.0:
                             sign_changes[i] += 1

@@ -64,10 +64,18 @@ from stewart_apc.redundant_leg import TABLE_6, RedundantLegParams
 from stewart_apc.sim.ballscrew import (
     DX,
     INNER_I,
+    L_LINEAR_PHASE,
+    L_MOTOR_PHASE,
+    L_OFFSET,
+    L_RIPPLE_PHASE,
+    L_ZERO,
     P_COULOMB,
     P_KIV,
     P_KPO,
+    P_LINEAR_COUNT,
+    P_MOTOR_COUNT,
     P_PERIOD,
+    P_RIPPLE,
     STATE_SIZE,
     TWIST,
     BallscrewParams,
@@ -235,7 +243,10 @@ class ExperimentRun:
     """One run's time series at 1 kHz over the protocol (``t`` from 0): ``pose_error``
     (N, 6) actual minus desired (m, and the rotation vector in rad), ``leg_forces`` (N, 6),
     ``wrench`` (N, 6) the specimen's; ``measured`` (M, 6) the load-cell samples with their
-    times ``t_measured``; per tick ``t_tick``, ``preload_desired`` and ``preload``."""
+    times ``t_measured``; per tick ``t_tick``, ``preload_desired`` and ``preload``. Per leg
+    over the protocol, ``sign_changes`` (the load crossing the gap to the other flank) and
+    ``contact_openings`` (a loaded flank coming free: with no sign change, the nut bouncing
+    on its flank, a backlash limit cycle that stays on one side)."""
 
     case: str
     preload_method: str
@@ -250,6 +261,7 @@ class ExperimentRun:
     preload_desired: np.ndarray
     preload: np.ndarray
     sign_changes: np.ndarray
+    contact_openings: np.ndarray
     min_abs_leg_force: float
     threshold: float
 
@@ -274,6 +286,7 @@ class ExperimentRun:
             "rms_arcsec": [round(float(v), 3) for v in self.rms_arcsec],
             "min_abs_leg_force": round(self.min_abs_leg_force, 3),
             "leg_sign_changes": int(self.sign_changes.sum()),
+            "contact_openings": int(self.contact_openings.sum()),
             "max_load": round(self.max_load, 3),
         }
 
@@ -329,7 +342,7 @@ class _Start:
     """The static equilibrium at home the run starts from."""
 
     state: np.ndarray
-    offsets: np.ndarray
+    legs: np.ndarray
     forces: np.ndarray
     preload: float
 
@@ -405,15 +418,16 @@ def simulate_experiment(
     else:
         preload0 = 0.0
 
-    start = _equilibrium(h0, J_home, preload0, home.lengths[0, :6], params, leg)
+    rng = np.random.default_rng(settings.seed)
+    start = _equilibrium(h0, J_home, preload0, home.lengths[0, :6], params, leg, rng)
     _check_servo(start, params, J_home, home.lengths[0, :6], M0, h0, env, damping, plant)
 
-    rng = np.random.default_rng(settings.seed)
     noise = np.asarray(settings.noise, dtype=float)
     s = start.state.copy()
-    offsets = start.offsets
     last_sign = np.sign(start.forces)
     sign_changes = np.zeros(6, dtype=np.int64)
+    loaded = start.forces != 0.0
+    openings = np.zeros(6, dtype=np.int64)
     min_abs = np.array([np.inf])
     n_ms = n_ticks * per_tick
     rec_dx = np.empty((n_ms, 6))
@@ -437,6 +451,7 @@ def simulate_experiment(
     for k in range(n_ticks):
         if k == n_settle:
             sign_changes[:] = 0
+            openings[:] = 0
             min_abs[0] = np.inf
         twist = s[TWIST : TWIST + 6].copy()
         now = dynamics(pose_a, twist)
@@ -476,7 +491,7 @@ def simulate_experiment(
         advance_tick(
             s,
             params,
-            offsets,
+            start.legs,
             lengths_d[sl],
             rates_d[sl],
             f7_start,
@@ -487,6 +502,8 @@ def simulate_experiment(
             held.lengths,
             last_sign,
             sign_changes,
+            loaded,
+            openings,
             min_abs,
             rec_dx[sl],
             rec_force[sl],
@@ -538,6 +555,7 @@ def simulate_experiment(
         preload_desired=preload_desired[kept_tick],
         preload=preload_actual[kept_tick],
         sign_changes=sign_changes.copy(),
+        contact_openings=openings.copy(),
         min_abs_leg_force=float(min_abs[0]),
         threshold=limits.threshold,
     )
@@ -578,17 +596,25 @@ def _equilibrium(
     lengths: np.ndarray,
     params: np.ndarray,
     leg: BallscrewParams,
+    rng: np.random.Generator,
 ) -> _Start:
     """Rest at home: leg forces from ``J_6^T f = h - J_7^T f_7`` (the specimen is unloaded
-    there), each nut pressed into its flank by ``f / k_s``, the inner integrators holding
-    the screw torque ``L f``."""
+    there), each nut pressed into its flank by the penetration that carries ``f``, the inner
+    integrators holding the screw torque ``L f``. The encoders are zeroed there, each
+    reading a random fraction of a count from its next edge (where a count's edges fall at
+    power-up is chance), and each rotor starts at a random phase of its torque ripple."""
     forces = np.linalg.solve(J[:6].T, h - J[6] * preload)
     if np.any(forces == 0.0):
         raise InputError("leg forces at home", forces.tolist(), "a leg is unloaded at rest")
-    offsets = lengths + forces / leg.stiffness + np.sign(forces) * 0.5 * leg.backlash
+    legs = np.empty((5, 6))
+    legs[L_OFFSET] = lengths + leg.compression(forces) + np.sign(forces) * 0.5 * leg.backlash
+    legs[L_ZERO] = lengths
+    legs[L_LINEAR_PHASE] = rng.uniform(0.0, 1.0, 6)
+    legs[L_MOTOR_PHASE] = rng.uniform(0.0, 1.0, 6)
+    legs[L_RIPPLE_PHASE] = rng.uniform(0.0, 2.0 * np.pi, 6)
     s = np.zeros(STATE_SIZE)
     s[INNER_I : INNER_I + 6] = leg.lead * forces / params[P_KIV]
-    return _Start(state=s, offsets=offsets, forces=forces, preload=preload)
+    return _Start(state=s, legs=legs, forces=forces, preload=preload)
 
 
 def stiffest_mode(
@@ -620,11 +646,12 @@ def _check_time_step(
 
 
 def _check_servo(start, params, J, lengths, M, h, env, damping, plant) -> None:
-    """Refuse servo gains whose closed loop, linearised about the rest state in contact
-    (Coulomb friction off: it only dissipates), has a pole on or outside the unit circle;
-    the linear map is the kernel's own control period, read off by differences."""
+    """Refuse servo gains whose closed loop, linearised about the rest state in contact,
+    has a pole on or outside the unit circle; the linear map is the kernel's own control
+    period, read off by differences. Coulomb friction (it only dissipates), the encoders'
+    counts and the torque ripple (bounded disturbances on the linear loop) are off."""
     p = params.copy()
-    p[P_COULOMB] = 0.0
+    p[[P_COULOMB, P_MOTOR_COUNT, P_LINEAR_COUNT, P_RIPPLE]] = 0.0
     held = HeldTick(
         inv_mass=np.linalg.inv(M),
         bias=h,
@@ -644,7 +671,7 @@ def _check_servo(start, params, J, lengths, M, h, env, damping, plant) -> None:
         control_sample(
             out,
             p,
-            start.offsets,
+            start.legs,
             lengths,
             rates,
             start.preload,

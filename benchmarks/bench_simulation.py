@@ -9,8 +9,9 @@ baseline timed in the same run.
 - ``optimisation``: :func:`stewart_apc.sim.optimisation.simulate_optimisation`, x-shear,
   interval strategy, static model, 30 s at 100 Hz.
 - baseline (the same for both): the same plant written as one ODE -- six motors, six
-  nut-piston contacts with backlash, the platform on :math:`M_{red}` held at home, the
-  specimen, the dual-loop PID as continuous PI laws, Coulomb friction smoothed as
+  Hertzian nut-piston contacts with backlash, the platform on :math:`M_{red}` held at
+  home, the specimen, the dual-loop PID as continuous PI laws on ideal encoders (an ODE
+  has no counts), the torque ripple, Coulomb friction smoothed as
   ``tanh(omega / 0.01 rad/s)`` (an ODE has no set-valued friction) -- integrated by
   ``scipy.integrate.solve_ivp`` with RK45 (rtol 1e-6, atol 1e-9, max_step 1e-4 s, the
   control period) over 1 s at rest under the dead mass. Before timing, the check that it is
@@ -58,7 +59,8 @@ def baseline_ode(platform):
     lengths = rest.lengths[:6]
     forces = np.linalg.solve(J.T, rest.bias)
     half = 0.5 * leg.backlash
-    offsets = lengths + forces / leg.stiffness + np.sign(forces) * half
+    offsets = lengths + leg.compression(forces) + np.sign(forces) * half
+    k_h = leg.hertz_constant
     k_spec = np.concatenate(
         [np.asarray(SPECIMEN_STIFFNESS[:3]) * 1e3, np.asarray(SPECIMEN_STIFFNESS[3:]) * 180 / np.pi]
     )
@@ -72,14 +74,10 @@ def baseline_ode(platform):
         rate = J @ V
         delta = L * theta + offsets - length
         d_rate = L * omega - rate
-        f = np.where(
-            delta > half,
-            np.maximum(0.0, leg.stiffness * (delta - half) + leg.damping * d_rate),
-            0.0,
-        )
-        f = np.where(
-            delta < -half, np.minimum(0.0, leg.stiffness * (delta + half) + leg.damping * d_rate), f
-        )
+        x = np.maximum(np.abs(delta) - half, 0.0)
+        spring = np.sign(delta) * k_h * x**1.5
+        f = np.where(x > 0.0, spring + leg.damping * d_rate, 0.0)
+        f = np.where(delta > 0.0, np.maximum(f, 0.0), np.minimum(f, 0.0))
         disp = dx[:3] + np.cross(dx[3:], r)
         vel = V[:3] + np.cross(V[3:], r)
         F = -k_spec[:3] * disp - c_spec[:3] * vel
@@ -90,7 +88,8 @@ def baseline_ode(platform):
         e_w = v_ref / L - omega
         torque = np.clip(gains.velocity_kp * e_w + gains.velocity_ki * i_v, -2.0, 2.0)
         friction = leg.coulomb_torque * np.tanh(omega / 1e-2)
-        alpha = (torque - leg.motor_damping * omega - friction - L * f) / leg.motor_inertia
+        ripple = leg.ripple_torque * np.sin(leg.ripple_cycles * theta)
+        alpha = (torque + ripple - leg.motor_damping * omega - friction - L * f) / leg.motor_inertia
         return np.concatenate([omega, alpha, V, accel, error, e_w])
 
     y0 = np.zeros(36)

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from stewart_apc_drivers.hexapod.values import LegLengthCommand
 
-from stewart_apc.control_tick import ControlTick, Desired, Measurement, TickOutput
+from stewart_apc.control_tick import ControlTick, Desired, Measurement, TickOutput, solve_preload
 from stewart_apc.drivers import load_driver
 from stewart_apc.drivers.base import Driver
 from stewart_apc.drivers.faults import DriverFault
@@ -149,6 +149,9 @@ def run(
     on_tick: Callable[[TickView], None] | None = None,
 ) -> RunSummary:
     """Run the rig for ``duration`` seconds; always ends with the drives disabled."""
+    # Build and warm the tick before any drive is enabled: a first call that compiles or
+    # allocates must not eat into a watchdog's time.
+    tick = control_tick(rig)
     drivers = open_drivers(rig, ports)
     switch = sys.getswitchinterval()
     gc_was_enabled = gc.isenabled()
@@ -156,7 +159,7 @@ def run(
         sys.setswitchinterval(SWITCH_INTERVAL)
         # A collection mid-tick costs milliseconds; the tick allocates little, so it waits.
         gc.disable()
-        return _run(rig, duration, Path(log_path), drivers, on_tick)
+        return _run(rig, duration, Path(log_path), drivers, tick, on_tick)
     finally:
         sys.setswitchinterval(switch)
         if gc_was_enabled:
@@ -164,7 +167,25 @@ def run(
         close_drivers(drivers)
 
 
-def _run(rig, duration, log_path, drivers, on_tick) -> RunSummary:
+def control_tick(rig: Rig) -> ControlTick:
+    """The rig's control tick, run once at home so the first real tick is a warm one."""
+    platform = rig.platform
+    tick = ControlTick(
+        make_model(rig.model, platform),
+        load_strategy(rig.strategy, **rig.strategy_options),
+        platform.limits,
+        leg_parameters(platform, rig.params),
+        1.0 / rig.rate_hz,
+        rig.position_gain,
+        float(rig.drivers["redundant_leg"]["max_velocity"]),
+    )
+    zero = np.zeros((1, 6))
+    affine = tick.model.affine(platform.home[None], zero, zero, zero)
+    solve_preload(tick.strategy, affine.a[0], affine.B[0], platform.limits, None, "auto")
+    return tick
+
+
+def _run(rig, duration, log_path, drivers, tick, on_tick) -> RunSummary:
     platform, rate = rig.platform, rig.rate_hz
     hexapod, leg, load_cell = drivers["hexapod"], drivers["redundant_leg"], drivers["load_cell"]
     n = max(1, round(duration * rate))
@@ -180,16 +201,6 @@ def _run(rig, duration, log_path, drivers, on_tick) -> RunSummary:
     change = lengths[:, 6] - lengths[0, 6]
     setpoints = [LegLengthCommand(tuple(row)) for row in lengths[:, :6].tolist()]
 
-    max_velocity = float(rig.drivers["redundant_leg"]["max_velocity"])
-    tick = ControlTick(
-        make_model(rig.model, platform),
-        load_strategy(rig.strategy, **rig.strategy_options),
-        platform.limits,
-        leg_parameters(platform, rig.params),
-        1.0 / rate,
-        rig.position_gain,
-        max_velocity,
-    )
     cycle = DriverCycle(
         leg,
         float(rig.drivers["redundant_leg"].get("cycle_hz", 100.0)),

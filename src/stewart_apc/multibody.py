@@ -11,7 +11,6 @@ tree configuration, velocity and acceleration.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,8 +19,8 @@ import pinocchio as pin
 
 from stewart_apc.description import Platform
 from stewart_apc.errors import InputError
+from stewart_apc.kernels import loop_closing_state
 from stewart_apc.kinematics import as_batch, as_batch_of
-from stewart_apc.pose import cross, dot, rotation_matrix
 from stewart_apc.urdf import PLATFORM_JOINT, embedded_platform, leg_names, parse_urdf_text
 
 
@@ -43,11 +42,7 @@ class LegChains:
 
     ``platform_q`` (7,) and ``platform_v`` (6,) index the free-flyer; ``leg_q``/``leg_v``
     (n, 3) the joints ``(u1, u2, actuator)`` of each leg. ``base_joints`` ``A_k`` (n, 3),
-    ``frames`` ``U_k`` (n, 3, 3), ``platform_joints`` ``b_k`` (n, 3); ``angle_axis`` (n, 3) complex,
-    ``z_U - i y_U``, so that ``s . angle_axis = cos t2 e^{i t1}``. ``tree_index``
-    (9 n + 19,) places ``(q, v, a)`` of every leg joint (leg by leg, then q, v, a, then
-    u1, u2, actuator) and of the free-flyer (``q``, ``v``, ``a``) in ``(q, v, a)``
-    concatenated.
+    ``frames`` ``U_k`` (n, 3, 3), ``platform_joints`` ``b_k`` (n, 3).
     """
 
     platform_joint: int
@@ -58,8 +53,6 @@ class LegChains:
     base_joints: np.ndarray
     frames: np.ndarray
     platform_joints: np.ndarray
-    angle_axis: np.ndarray
-    tree_index: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -157,7 +150,8 @@ def chain_state(
     multibody: Multibody, pose: np.ndarray, twist: np.ndarray, accel: np.ndarray
 ) -> ChainState:
     """The loop-closing tree state (Eqs. 4, 5, 14 and the universal-joint angles of
-    :mod:`stewart_apc.leg_frames` with their first and second derivatives).
+    :mod:`stewart_apc.leg_frames` with their first and second derivatives), computed by
+    :func:`stewart_apc.kernels.loop_closing_state`.
 
     With ``u = U_k^T s_k = (sin t2, -sin t1 cos t2, cos t1 cos t2)``:
     ``t2 = asin u_0``, ``t1 = atan2(-u_1, u_2)``, differentiated through
@@ -170,93 +164,21 @@ def chain_state(
         raise InputError("multibody", multibody.model.name, "is not a Stewart tree with legs")
     pose = as_batch(pose, 6, "pose")
     n = len(pose)
-    motion = np.concatenate(
-        [as_batch_of(twist, n, 6, "twist"), as_batch_of(accel, n, 6, "acceleration")], 1
+    q, v, a, R, rows = loop_closing_state(
+        pose,
+        as_batch_of(twist, n, 6, "twist"),
+        as_batch_of(accel, n, 6, "acceleration"),
+        legs.base_joints,
+        legs.frames,
+        legs.platform_joints,
+        legs.leg_q,
+        legs.leg_v,
+        legs.platform_q,
+        legs.platform_v,
+        multibody.model.nq,
+        multibody.model.nv,
     )
-    motion = motion.reshape(n, 4, 3)  # rows v, omega, a, alpha
-
-    R = rotation_matrix(pose[:, 3:])
-    RT = R.transpose(0, 2, 1)
-    Rb = legs.platform_joints @ RT
-    d = pose[:, None, :3] + Rb - legs.base_joints
-    l = np.sqrt(dot(d, d))[..., None]
-    s = d / l
-    turn = cross(motion[:, None, 1::2], Rb[:, :, None])  # omega x Rb, alpha x Rb
-    vB = motion[:, None, 0] + turn[:, :, 0]
-    aB = motion[:, None, 2] + turn[:, :, 1] + cross(motion[:, None, 1], turn[:, :, 0])
-    ld = dot(s, vB)[..., None]
-    sd = (vB - ld * s) / l
-    ldd = dot(s, aB)[..., None] + l * dot(sd, sd)[..., None]
-    sdd = (aB - ldd * s - 2.0 * ld * sd) / l
-
-    # u = U^T s (and its rates); z = u_2 - i u_1 = cos t2 e^{i t1}, so t1 = arg z and its
-    # rates are Im(z'/z) and Im(z''/z - (z'/z)^2); u_0 = sin t2
-    u = np.stack([s, sd, sdd], 2) @ legs.frames
-    z, u0 = u[..., 2] - 1j * u[..., 1], u[..., 0]
-    c2 = np.abs(z[..., :1])
-    r1 = z[..., 1] / z[..., 0]
-    chain = np.empty((n, len(s[0]), 3, 3))  # (q, v, a) x (u1, u2, actuator)
-    chain[:, :, 0, 0] = np.angle(z[..., 0])
-    chain[:, :, 1, 0] = r1.imag
-    chain[:, :, 2, 0] = (z[..., 2] / z[..., 0] - r1 * r1).imag
-    chain[:, :, 0, 1] = np.arctan2(u0[..., 0], c2[..., 0])
-    chain[:, :, 1:, 1] = u0[..., 1:] / c2
-    chain[:, :, 2, 1] += u0[..., 0] * chain[:, :, 1, 1] ** 2 / c2[..., 0]
-    chain[:, :, :, 2] = np.concatenate([l, ld, ldd], -1)
-
-    # rows of G: d(t1, t2)/ds = (Im(w / z), x_U / cos t2) with w = angle_axis; their parts
-    # normal to s divided by l (w . s = z, so Im(w / z) already is normal), then the
-    # actuator row s; the angular halves are R b_k x each
-    rows = np.empty((n, len(s[0]), 3, 6))
-    rows[:, :, 0, :3] = (legs.angle_axis / z[..., :1]).imag / l
-    rows[:, :, 1, :3] = (legs.frames[:, :, 0] - u0[..., :1] * s) / (c2 * l)
-    rows[:, :, 2, :3] = s
-    rows[..., 3:] = cross(Rb[:, :, None], rows[..., :3])
-
-    local = motion @ R
-    free_flyer = np.concatenate(
-        [
-            pose[:, :3],
-            _quaternion(pose[:, 3:]),
-            local[:, :2].reshape(n, 6),
-            local[:, 2] - cross(local[:, 1], local[:, 0]),
-            local[:, 3],
-        ],
-        1,
-    )
-    # one scatter into (q, v, a) side by side: each indexed assignment costs a microsecond
-    nq, nv = multibody.model.nq, multibody.model.nv
-    tree = np.zeros((n, nq + 2 * nv))
-    tree[:, legs.tree_index] = np.concatenate([chain.reshape(n, -1), free_flyer], 1)
-    return ChainState(q=tree[:, :nq], v=tree[:, nq : nq + nv], a=tree[:, nq + nv :], R=R, rows=rows)
-
-
-def _quaternion(angles: np.ndarray) -> np.ndarray:
-    """``(x, y, z, w)`` (Pinocchio's order) of ``Rz Ry Rx`` for angles ``(N, 3)``."""
-    if len(angles) == 1:
-        # one control tick: scalar trigonometry beats a dozen tiny array operations
-        h = (0.5 * angles[0]).tolist()
-        cx, cy, cz = math.cos(h[0]), math.cos(h[1]), math.cos(h[2])
-        sx, sy, sz = math.sin(h[0]), math.sin(h[1]), math.sin(h[2])
-        return np.array(
-            [
-                [
-                    cz * cy * sx - sz * sy * cx,
-                    cz * sy * cx + sz * cy * sx,
-                    sz * cy * cx - cz * sy * sx,
-                    cz * cy * cx + sz * sy * sx,
-                ]
-            ]
-        )
-    h = 0.5 * angles
-    cx, cy, cz = np.cos(h).T
-    sx, sy, sz = np.sin(h).T
-    quat = np.empty((len(angles), 4))
-    quat[:, 0] = cz * cy * sx - sz * sy * cx
-    quat[:, 1] = cz * sy * cx + sz * cy * sx
-    quat[:, 2] = sz * cy * cx - cz * sy * sx
-    quat[:, 3] = cz * cy * cx + sz * sy * sx
-    return quat
+    return ChainState(q=q, v=v, a=a, R=R, rows=rows)
 
 
 def _urdf_text(source: str | Path) -> tuple[str, str]:
@@ -339,15 +261,6 @@ def _leg_chains(
     platform_v = np.arange(6) + model.idx_vs[platform]
     leg_q = np.array([[model.idx_qs[int(j)] for j in row] for row in ids])
     leg_v = np.array([[model.idx_vs[int(j)] for j in row] for row in ids])
-    v0, a0 = model.nq, model.nq + model.nv
-    tree_index = np.concatenate(
-        [
-            np.stack([leg_q, v0 + leg_v, a0 + leg_v], axis=1).ravel(),
-            platform_q,
-            v0 + platform_v,
-            a0 + platform_v,
-        ]
-    )
     return LegChains(
         platform_joint=platform,
         platform_q=platform_q,
@@ -357,8 +270,6 @@ def _leg_chains(
         base_joints=np.array([model.jointPlacements[int(j)].translation for j in ids[:, 0]]),
         frames=U,
         platform_joints=b,
-        angle_axis=U[:, :, 2] - 1j * U[:, :, 1],
-        tree_index=tree_index,
     )
 
 

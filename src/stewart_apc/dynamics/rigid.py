@@ -23,11 +23,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from stewart_apc.affine import AffineForces, affine_from_platform_wrench
+from stewart_apc.affine import AffineForces
 from stewart_apc.description import Platform
+from stewart_apc.kernels import platform_wrench, rigid_affine
 from stewart_apc.kinematics import as_batch_of
 from stewart_apc.multibody import ChainState, Multibody, chain_state, load_multibody
-from stewart_apc.pose import cross
 from stewart_apc.urdf import write_urdf
 
 
@@ -49,6 +49,7 @@ class RigidModel:
         self._leg_v = legs.leg_v
         self._force_v = legs.platform_v[:3]
         self._moment_v = legs.platform_v[3:]
+        self._interaction_point = np.asarray(platform.interaction_point, dtype=float)
 
     def affine(
         self,
@@ -63,13 +64,20 @@ class RigidModel:
         w_e = as_batch_of(wrench, n, 6, "wrench")
         model, data = self._model, self._data
         tau = np.empty_like(state.v)
+        # rnea has no batched form: one call per sample is the only Python loop here
         for k in range(n):
             tau[k] = pin.rnea(model, data, state.q[k], state.v[k], state.a[k])
-        W = platform_force(state, tau, self._leg_v, self._force_v, self._moment_v)
-        F_e = w_e[:, :3]
-        r_e = state.R @ self.platform.interaction_point
-        W -= np.concatenate([F_e, w_e[:, 3:] + cross(r_e, F_e)], axis=-1)
-        return affine_from_platform_wrench(state.rows[:, :, 2, :], W)
+        a, B = rigid_affine(
+            state.rows,
+            state.R,
+            tau,
+            self._leg_v,
+            self._force_v,
+            self._moment_v,
+            w_e,
+            self._interaction_point,
+        )
+        return AffineForces(a=a, B=B)
 
 
 def platform_force(
@@ -83,8 +91,4 @@ def platform_force(
     the platform about o, in O. ``leg_v`` (n, 3) indexes each leg's joints, ``force_v`` and
     ``moment_v`` the free-flyer's; the free-flyer's local wrench turns into O, every leg
     joint's force reaches the platform along its row of G."""
-    n = len(tau)
-    legs = tau[:, None, leg_v.ravel()] @ state.rows.reshape(n, -1, 6)
-    # (R f)^T = f^T R^T: the free-flyer's force and moment turn into O in one product
-    free_flyer = np.stack([tau[:, force_v], tau[:, moment_v]], axis=1) @ np.swapaxes(state.R, 1, 2)
-    return legs[:, 0] + free_flyer.reshape(n, 6)
+    return platform_wrench(state.rows, state.R, tau, leg_v, force_v, moment_v)

@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from stewart_apc.affine import AffineForces, affine_from_platform_wrench
+from stewart_apc.affine import AffineForces
 from stewart_apc.description import Platform
-from stewart_apc.kinematics import as_batch_of, leg_geometry, wrench_at_origin
-from stewart_apc.pose import cross
+from stewart_apc.kernels import static_affine
+from stewart_apc.kinematics import as_batch, as_batch_of
 
 
 class StaticModel:
@@ -33,15 +33,24 @@ class StaticModel:
     def __init__(self, platform: Platform):
         self.platform = platform
         legs = platform.leg_inertias()
-        self._piston_mass = np.array([leg.piston_mass for leg in legs])
+        self._piston_mass = np.array([leg.piston_mass for leg in legs], dtype=float)
         # First moment of the leg's mass about A_i is m_l d + m_pst (l - c_p).
         self._moment_const = np.array(
             [
                 leg.cylinder_com * leg.cylinder_mass - leg.piston_com * leg.piston_mass
                 for leg in legs
-            ]
+            ],
+            dtype=float,
         )
-        self._platform_moment = platform.platform_mass * platform.platform_com
+        # float arrays once, so that the kernel is compiled for one set of types
+        self._base_joints = np.ascontiguousarray(platform.all_base_joints, dtype=float)
+        self._platform_joints = np.ascontiguousarray(platform.all_platform_joints, dtype=float)
+        self._platform_mass = float(platform.platform_mass)
+        self._platform_moment = np.asarray(
+            platform.platform_mass * platform.platform_com, dtype=float
+        )
+        self._gravity = np.asarray(platform.gravity, dtype=float)
+        self._interaction_point = np.asarray(platform.interaction_point, dtype=float)
 
     def affine(
         self,
@@ -52,23 +61,19 @@ class StaticModel:
     ) -> AffineForces:
         """Leg forces of legs 1-6 as ``a + B f_r`` at poses ``(N, 6)``; twist and
         acceleration are accepted for a uniform interface and ignored (quasi-static)."""
-        p = self.platform
-        geo = leg_geometry(p, pose)
-        n = len(geo.lengths)
+        pose = as_batch(pose, 6, "pose")
+        n = len(pose)
         w_e = np.zeros((n, 6)) if wrench is None else as_batch_of(wrench, n, 6, "wrench")
-        g = p.gravity
-        J = geo.jacobian
-        g_axial = geo.units @ g
-        carried = self._moment_const / geo.lengths + self._piston_mass
-        # Leg k hands the platform P_n,k = c_k (g - (g . s_k) s_k) at B_k. Summed with the
-        # platform's own weight, that is the weight m + sum c_k hung at R (m c + sum c_k b_k)
-        # less c_k (g . s_k) along row k of J: three small products instead of a cross
-        # product and a sum over the legs.
-        weight = p.platform_mass + carried.sum(axis=1)
-        arm = geo.R @ (self._platform_moment + carried @ p.all_platform_joints)[..., None]
-        W = (
-            ((carried * g_axial)[:, None] @ J)[:, 0]
-            - np.concatenate([weight[:, None] * g, cross(arm[..., 0], g)], axis=-1)
-            - wrench_at_origin(geo, p.interaction_point, w_e)
+        a, B = static_affine(
+            pose,
+            w_e,
+            self._base_joints,
+            self._platform_joints,
+            self._moment_const,
+            self._piston_mass,
+            self._platform_mass,
+            self._platform_moment,
+            self._gravity,
+            self._interaction_point,
         )
-        return affine_from_platform_wrench(J, W, -self._piston_mass * g_axial)
+        return AffineForces(a=a, B=B)

@@ -59,8 +59,12 @@ class LegMotion:
 
 
 def as_batch(x: np.ndarray, width: int, name: str) -> np.ndarray:
-    """``(width,)`` or ``(N, width)`` finite array to ``(N, width)``; names the field."""
-    arr = np.asarray(x, dtype=float)
+    """``(width,)`` or ``(N, width)`` finite array to ``(N, width)``; names the field.
+
+    The result is C-contiguous and writeable float64 (a copy only when the input is not):
+    the compiled kernels are specialised per array type, and one type means one compile.
+    """
+    arr = np.require(x, np.float64, ("C", "W"))
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != width:
@@ -73,8 +77,7 @@ def as_batch(x: np.ndarray, width: int, name: str) -> np.ndarray:
 def as_batch_of(x: np.ndarray, n: int, width: int, name: str) -> np.ndarray:
     """:func:`as_batch` for ``n`` samples: one row serves them all."""
     arr = as_batch(x, width, name)
-    # np.broadcast_to costs more than the rest of the check; skip it when shapes match.
-    return arr if len(arr) == n else np.broadcast_to(arr, (n, width))
+    return arr if len(arr) == n else np.repeat(arr, n, axis=0)
 
 
 def leg_geometry(platform: Platform, pose: np.ndarray) -> LegGeometry:

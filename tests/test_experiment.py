@@ -254,3 +254,13 @@ def test_cli_writes_series_and_figure(tmp_path, capsys):
     assert fig.stat().st_size > 0
     printed = capsys.readouterr().out
     assert "dmp" in printed and "apc" in printed
+
+
+def test_inner_space_redundant_leg_preloads_by_pulling(inner, upper):
+    from stewart_apc.sim.experiment import experiment_limits, redundant_params
+
+    assert experiment_limits(upper).redundant_sign == "compression"
+    assert experiment_limits(inner).redundant_sign == "tension"
+    assert experiment_limits(inner).initial == -150.0
+    assert redundant_params(inner).preload_limits == (-1000.0, -150.0)
+    assert redundant_params(upper).preload_limits == (150.0, 1000.0)

@@ -29,8 +29,9 @@ Choices the paper leaves open, and why:
 - The load cell adds uniform noise of +-6 N and +-0.3 N m (Section 5's band) to the
   specimen wrench, sampled at 200 Hz; the 100 Hz tick reads the latest sample.
 - Limits (Table 6): :func:`experiment_limits` replaces ``f_bt = 80 N``, ``f_sm = 20 N``
-  and the redundant range 150-1000 N, compression only (the shock absorber's linear range),
-  in the platform's own :class:`~stewart_apc.description.ActuatorLimits`.
+  and the redundant range 150-1000 N, one-sided (the shock absorber's linear range:
+  compression in the upper space, tension in the inner), in the platform's own
+  :class:`~stewart_apc.description.ActuatorLimits`.
 - Redundant leg: :data:`~stewart_apc.redundant_leg.TABLE_6` with gravity taken along the
   platform's own redundant leg; the preload the force loop feeds back is the shock absorber's
   travel times its stiffness, as on the rig. Its own masses live in Eqs. 19-21, so the tree
@@ -53,6 +54,7 @@ from scipy.spatial.transform import Rotation
 from stewart_apc.description import ActuatorLimits, LegInertia, Platform
 from stewart_apc.dynamics import make_model
 from stewart_apc.dynamics.rigid import platform_force
+from stewart_apc.efficiency import preload_ratios
 from stewart_apc.environment import StiffEnvironment
 from stewart_apc.errors import InputError
 from stewart_apc.force_control import RedundantLegLoop
@@ -167,24 +169,36 @@ class ExperimentSettings:
             )
 
 
+def redundant_leg_pushes(platform: Platform) -> bool:
+    """Whether the redundant leg compresses legs 1-6 by pushing (upper space, positive
+    ratios of Eq. 15) or by pulling (inner space, negative ratios)."""
+    return bool(preload_ratios(platform, platform.home)[0, :, 0].sum() > 0.0)
+
+
 def experiment_limits(platform: Platform) -> ActuatorLimits:
     """Table 6's limits in the platform's own: ``f_bt = 80 N``, ``f_sm = 20 N``, the
-    redundant leg compression-only between 150 N and 1000 N (starting from 150 N)."""
+    redundant leg one-sided between 150 N and 1000 N (the shock absorber's linear range),
+    starting from 150 N: in compression where it pushes legs 1-6 into compression (the
+    paper's upper-space rig), in tension where it must pull to do so (the inner space)."""
+    pushes = redundant_leg_pushes(platform)
     return replace(
         platform.limits,
         threshold=80.0,
         margin=20.0,
         redundant_min=150.0,
         redundant_max=1000.0,
-        redundant_sign="compression",
-        initial=150.0,
+        redundant_sign="compression" if pushes else "tension",
+        initial=150.0 if pushes else -150.0,
     )
 
 
 def redundant_params(platform: Platform) -> RedundantLegParams:
-    """Table 6's redundant leg with gravity along this platform's redundant leg at home."""
+    """Table 6's redundant leg with gravity along this platform's redundant leg at home, its
+    preload range on the side :func:`experiment_limits` chooses."""
     s7 = leg_geometry(platform, platform.home).units[0, 6]
-    return replace(TABLE_6, gravity_along_leg=float(platform.gravity @ s7))
+    low, high = TABLE_6.preload_limits
+    limits = (low, high) if redundant_leg_pushes(platform) else (-high, -low)
+    return replace(TABLE_6, gravity_along_leg=float(platform.gravity @ s7), preload_limits=limits)
 
 
 class ReducedDynamics:

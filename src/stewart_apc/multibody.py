@@ -92,14 +92,14 @@ class Multibody:
             for c in self.closures
         ]
 
-    def forward_model(self, placeholder_mass: float = 1e-6) -> pin.Model:
+    def forward_model(self, stand_in_mass: float = 1e-6) -> pin.Model:
         """A copy whose massless bodies carry a tiny mass and inertia, so the mass matrix of
         the forward algorithms stays invertible."""
         model = pin.Model(self.model)
         for j in range(1, model.njoints):
             if model.inertias[j].mass == 0.0:
                 model.inertias[j] = pin.Inertia(
-                    placeholder_mass, np.zeros(3), placeholder_mass * 1e-4 * np.eye(3)
+                    stand_in_mass, np.zeros(3), stand_in_mass * 1e-4 * np.eye(3)
                 )
         return model
 

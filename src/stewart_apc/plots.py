@@ -45,12 +45,7 @@ def plot_efficiency(sweeps: Sequence[EfficiencySweep], path: str | Path) -> Path
         )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _span(span, unit: str) -> str:
@@ -94,12 +89,7 @@ def plot_optimisation(run, path: str | Path, safe_edge: float | None = None) -> 
         fontsize=10,
     )
     ax_p.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_force_tracking(run, path: str | Path) -> Path:
@@ -131,12 +121,7 @@ def plot_force_tracking(run, path: str | Path) -> Path:
     ax_e.set_ylabel("error (N)")
     ax_e.legend(fontsize=8)
     ax_e.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_experiment(runs, path: str | Path) -> Path:
@@ -172,6 +157,10 @@ def plot_experiment(runs, path: str | Path) -> Path:
         for ax in (ax_t, ax_r, ax_f):
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, ncol=3)
+    return _save(fig, path)
+
+
+def _save(fig, path: str | Path) -> Path:
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

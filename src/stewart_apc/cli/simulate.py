@@ -55,6 +55,14 @@ def add_strategy_arguments(p: argparse.ArgumentParser, default: str = "interval"
     )
 
 
+def add_output_arguments(p: argparse.ArgumentParser, figure: str, series: bool) -> None:
+    """``--out`` (when the run has a time series), ``--plot`` and ``--json``."""
+    if series:
+        p.add_argument("--out", metavar="FILE", help="write the time series (.csv or .parquet)")
+    p.add_argument("--plot", metavar="FILE.png", help=f"draw {figure}")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
 def strategy_from_args(args: argparse.Namespace):
     return load_strategy(args.strategy, **parse_options(args.strategy_option))
 
@@ -102,9 +110,7 @@ def register_optimisation(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--delay", type=int, default=0, help="measurement delay in ticks")
     p.add_argument("--seed", type=int, default=0, help="noise seed")
-    p.add_argument("--out", metavar="FILE", help="write the time series (.csv or .parquet)")
-    p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 10/11")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_output_arguments(p, "Fig. 10/11", series=True)
     p.set_defaults(func=run_optimisation)
 
 
@@ -177,8 +183,7 @@ def register_force_control(sub: argparse._SubParsersAction) -> None:
         help="load case whose preload is tracked (default shear-x)",
     )
     add_strategy_arguments(p, default="incremental")
-    p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 12")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_output_arguments(p, "Fig. 12", series=False)
     p.set_defaults(func=run_force_control)
 
 
@@ -247,9 +252,7 @@ def register_experiment(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="load-cell noise seed")
     p.add_argument("--table", action="store_true", help="all six cases, both methods: Table 7")
-    p.add_argument("--out", metavar="FILE", help="write the time series (.csv or .parquet)")
-    p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 16 (errors and leg forces)")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_output_arguments(p, "Fig. 16 (errors and leg forces)", series=True)
     p.set_defaults(func=run_experiment)
 
 

@@ -41,15 +41,13 @@ class LegMotion:
     """Leg rates and accelerations for N states (Eqs. 5-8, 14), all in O.
 
     ``rates`` ``l_dot`` (N, n) (5); ``omega`` ``omega_i`` (N, n, 3) (6); ``alpha``
-    ``alpha_i`` (N, n, 3) (7); ``accelerations`` ``l_ddot`` (N, n) (14); ``joint_accel``
-    the acceleration of ``B_i`` (N, n, 3).
+    ``alpha_i`` (N, n, 3) (7); ``accelerations`` ``l_ddot`` (N, n) (14).
     """
 
     rates: np.ndarray
     omega: np.ndarray
     alpha: np.ndarray
     accelerations: np.ndarray
-    joint_accel: np.ndarray
 
     def cog_acceleration(self, units: np.ndarray, distance: float) -> np.ndarray:
         """Eq. 8: ``a_g = d (alpha_i x s_i + omega_i x (omega_i x s_i))`` for a point a
@@ -104,7 +102,7 @@ def leg_motion(geometry: LegGeometry, twist: np.ndarray, accel: np.ndarray) -> L
     omega = cross(s, vB) / l
     alpha = (cross(s, aB) - 2.0 * rates[..., None] * omega) / l
     acc = dot(s, aB) + geometry.lengths * dot(omega, omega)
-    return LegMotion(rates=rates, omega=omega, alpha=alpha, accelerations=acc, joint_accel=aB)
+    return LegMotion(rates=rates, omega=omega, alpha=alpha, accelerations=acc)
 
 
 def platform_wrench_map(geometry: LegGeometry, point: np.ndarray) -> np.ndarray:

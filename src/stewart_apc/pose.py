@@ -107,13 +107,6 @@ def skew(v: np.ndarray) -> np.ndarray:
     return S
 
 
-def euler_rates_to_omega(angles: np.ndarray, rates: np.ndarray) -> np.ndarray:
-    """Angular velocity in O of ``R = Rz Ry Rx`` from the angle rates, ``(..., 3)``."""
-    angles = np.asarray(angles, dtype=float)
-    rates = np.asarray(rates, dtype=float)
-    return np.einsum("...ij,...j->...i", euler_rate_matrix(angles), rates)
-
-
 def euler_rate_matrix(angles: np.ndarray) -> np.ndarray:
     """``E`` with ``omega = E(angles) @ angle_rates`` for ``R = Rz Ry Rx``."""
     angles = np.asarray(angles, dtype=float)

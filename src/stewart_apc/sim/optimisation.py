@@ -123,7 +123,7 @@ def simulate_optimisation(
         )
     dyn = make_model(model, platform)
     true = dyn.affine(pose, twist, accel, wrench)
-    seen = dyn.affine(pose, twist, accel, measured)
+    seen = dyn.affine(pose, twist, accel, measured) if noise or delay_ticks else true
 
     n, m = len(t), true.B.shape[2]
     preload = np.empty((n, m))

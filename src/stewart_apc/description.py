@@ -45,6 +45,16 @@ class LegInertia:
     def massless(self) -> bool:
         return self.cylinder_mass == 0.0 and self.piston_mass == 0.0
 
+    def without_mass(self) -> LegInertia:
+        """The same leg with no mass or inertia (centres of gravity kept)."""
+        return replace(
+            self,
+            cylinder_mass=0.0,
+            cylinder_inertia=np.zeros(3),
+            piston_mass=0.0,
+            piston_inertia=np.zeros(3),
+        )
+
 
 @dataclass(frozen=True)
 class ActuatorLimits:
@@ -120,7 +130,9 @@ class Platform:
 
     def with_massless_legs(self) -> Platform:
         """The same platform with massless legs (the quasi-static limit of the paper)."""
-        return replace(self, leg=_massless(self.leg), redundant_leg=_massless(self.redundant_leg))
+        return replace(
+            self, leg=self.leg.without_mass(), redundant_leg=self.redundant_leg.without_mass()
+        )
 
     def without_gravity(self) -> Platform:
         return replace(self, gravity=np.zeros(3))
@@ -446,14 +458,3 @@ def _leg_dict(leg: LegInertia) -> dict[str, Any]:
         "piston_com_mm": _mm(leg.piston_com),
         "piston_inertia_kgm2": leg.piston_inertia.tolist(),
     }
-
-
-def _massless(leg: LegInertia) -> LegInertia:
-    return LegInertia(
-        cylinder_mass=0.0,
-        cylinder_com=leg.cylinder_com,
-        cylinder_inertia=np.zeros(3),
-        piston_mass=0.0,
-        piston_com=leg.piston_com,
-        piston_inertia=np.zeros(3),
-    )

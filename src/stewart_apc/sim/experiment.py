@@ -51,7 +51,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from stewart_apc.description import ActuatorLimits, LegInertia, Platform
+from stewart_apc.control_tick import solve_preload
+from stewart_apc.description import ActuatorLimits, Platform
 from stewart_apc.dynamics import make_model
 from stewart_apc.dynamics.rigid import platform_force
 from stewart_apc.efficiency import preload_ratios
@@ -88,6 +89,7 @@ from stewart_apc.sim.ballscrew import (
     held_vector,
     pack_params,
 )
+from stewart_apc.sim.force_tracking import leg_parameters
 from stewart_apc.trajectories import LoadCase, platform_trajectory
 from stewart_apc.urdf import write_urdf
 
@@ -195,10 +197,9 @@ def experiment_limits(platform: Platform) -> ActuatorLimits:
 def redundant_params(platform: Platform) -> RedundantLegParams:
     """Table 6's redundant leg with gravity along this platform's redundant leg at home, its
     preload range on the side :func:`experiment_limits` chooses."""
-    s7 = leg_geometry(platform, platform.home).units[0, 6]
     low, high = TABLE_6.preload_limits
     limits = (low, high) if redundant_leg_pushes(platform) else (-high, -low)
-    return replace(TABLE_6, gravity_along_leg=float(platform.gravity @ s7), preload_limits=limits)
+    return replace(leg_parameters(platform, TABLE_6), preload_limits=limits)
 
 
 class ReducedDynamics:
@@ -334,15 +335,7 @@ def plant_platform(platform: Platform, preload: str, dead_mass: float) -> Platfo
     legs = platform.leg
     if legs.cylinder_mass < 0 or legs.piston_mass < 0:
         raise InputError("leg mass", (legs.cylinder_mass, legs.piston_mass), "must not be negative")
-    massless = LegInertia(
-        cylinder_mass=0.0,
-        cylinder_com=platform.redundant_leg.cylinder_com,
-        cylinder_inertia=np.zeros(3),
-        piston_mass=0.0,
-        piston_com=platform.redundant_leg.piston_com,
-        piston_inertia=np.zeros(3),
-    )
-    out = replace(platform, redundant_leg=massless)
+    out = replace(platform, redundant_leg=platform.redundant_leg.without_mass())
     if preload == "dmp":
         g = float(np.linalg.norm(platform.gravity))
         if dead_mass > 0 and g == 0:
@@ -425,9 +418,8 @@ def simulate_experiment(
             axis=-1,
         )
         l7_home = home.lengths[0, 6]
-        first = strategy.solve(PreloadProblem(base.a[0], base.B[0], limits, None, "auto"))
+        first, _, sign = solve_preload(strategy, base.a[0], base.B[0], limits, None, "auto")
         preload0 = float(first.preload[0])
-        sign = "compression" if first.leg_forces.sum() >= 0 else "tension"
         loop = RedundantLegLoop(red_params, tick=tick, inner_steps=10, initial_preload=preload0)
     else:
         preload0 = 0.0

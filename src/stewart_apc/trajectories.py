@@ -8,7 +8,7 @@ acceleration are exact, and vectorised over time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -45,15 +45,7 @@ class LoadCase:
         """The same case run ``1 / duration_scale`` times faster (for quick checks)."""
         if not duration_scale > 0:
             raise InputError("duration_scale", duration_scale, "must be positive")
-        return LoadCase(
-            self.name,
-            self.axis,
-            self.amplitude,
-            self.frequency / duration_scale,
-            self.cycles,
-            self.waveform,
-            self.coupled,
-        )
+        return replace(self, frequency=self.frequency / duration_scale)
 
 
 def _case(name: str, amplitude_t: float, amplitude_r: float, **kw) -> LoadCase:
@@ -92,10 +84,14 @@ def waveform(case: LoadCase, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
     """Unit waveform and its first two time derivatives at times ``t``."""
     w = 2 * np.pi * case.frequency
     if case.waveform == "sine":
-        return np.sin(w * t), w * np.cos(w * t), -w * w * np.sin(w * t)
+        return _sine(w, t)
     if case.waveform == "haversine":
         return 0.5 * (1 - np.cos(w * t)), 0.5 * w * np.sin(w * t), 0.5 * w * w * np.cos(w * t)
     raise InputError("waveform", case.waveform, "must be sine or haversine")
+
+
+def _sine(w: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return np.sin(w * t), w * np.cos(w * t), -w * w * np.sin(w * t)
 
 
 def displacement(case: LoadCase, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -106,12 +102,7 @@ def displacement(case: LoadCase, t: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     for arr, unit in zip(out, (f, df, ddf), strict=True):
         arr[:, case.axis] += case.amplitude * unit
     if case.coupled:
-        s, ds, dds = (
-            np.sin(2 * np.pi * case.frequency * t),
-            2 * np.pi * case.frequency * np.cos(2 * np.pi * case.frequency * t),
-            -((2 * np.pi * case.frequency) ** 2) * np.sin(2 * np.pi * case.frequency * t),
-        )
-        for arr, unit in zip(out, (s, ds, dds), strict=True):
+        for arr, unit in zip(out, _sine(2 * np.pi * case.frequency, t), strict=True):
             arr[:, :3] += case.coupled * unit[:, None]
     return out[0], out[1], out[2]
 

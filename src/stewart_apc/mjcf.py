@@ -26,6 +26,8 @@ from stewart_apc.urdf import (
     PLATFORM_JOINT,
     _num,
     _vec,
+    disc_radii,
+    leg_body_lengths,
     leg_names,
 )
 
@@ -35,6 +37,7 @@ def write_mjcf(platform: Platform) -> str:
     home = leg_geometry(platform, platform.home)
     frames = universal_joint_frames(home.units[0])
     R_home = rotation_matrix(platform.home[3:])
+    base_radius, platform_radius = disc_radii(platform)
     out = [
         f'<mujoco model="{platform.name}">',
         '  <compiler angle="radian" inertiafromgeom="false"/>',
@@ -45,16 +48,14 @@ def write_mjcf(platform: Platform) -> str:
         "  <worldbody>",
         '    <body name="base" pos="0 0 0">',
         _inertial(0.0, np.zeros(3), np.zeros((3, 3)), 6),
-        '      <geom type="cylinder" size="'
-        f"{_num(float(np.max(np.linalg.norm(platform.base_joints[:, :2], axis=1))) + 0.04)} "
+        f'      <geom type="cylinder" size="{_num(base_radius)} '
         f'{_num(DISC_THICKNESS / 2)}" pos="0 0 {_num(-DISC_THICKNESS / 2)}" material="base" '
         'contype="0" conaffinity="0"/>',
         f'      <body name="platform" pos="{_vec(platform.home[:3])}" '
         f'quat="{_vec(_quat(R_home))}">',
         f'        <freejoint name="{PLATFORM_JOINT}"/>',
         _inertial(platform.platform_mass, platform.platform_com, platform.platform_inertia, 8),
-        '        <geom type="cylinder" size="'
-        f"{_num(float(np.max(np.linalg.norm(platform.platform_joints[:, :2], axis=1))) + 0.03)}"
+        f'        <geom type="cylinder" size="{_num(platform_radius)}'
         f' {_num(DISC_THICKNESS / 2)}" pos="0 0 {_num(-DISC_THICKNESS / 2)}" '
         'material="platform" contype="0" conaffinity="0"/>',
         "      </body>",
@@ -66,8 +67,7 @@ def write_mjcf(platform: Platform) -> str:
     ):
         lo, hi = strokes[k]
         length = home.lengths[0, k]
-        body = 0.6 * lo
-        rod = min(hi - body + 0.02, lo)
+        body, rod = leg_body_lengths(lo, hi)
         material = "redundant" if k >= 6 else "cylinder"
         out += [
             f'      <body name="{name}_cross" pos="{_vec(platform.all_base_joints[k])}" '

@@ -62,6 +62,19 @@ def leg_names(n_legs: int) -> list[str]:
     return [f"leg{k}" for k in range(1, n_legs + 1)]
 
 
+def disc_radii(platform: Platform) -> tuple[float, float]:
+    """Radii (m) of the base and platform discs drawn around their joints."""
+    base = float(np.max(np.linalg.norm(platform.base_joints[:, :2], axis=1))) + 0.04
+    top = float(np.max(np.linalg.norm(platform.platform_joints[:, :2], axis=1))) + 0.03
+    return base, top
+
+
+def leg_body_lengths(lo: float, hi: float) -> tuple[float, float]:
+    """Drawn lengths (m) of a leg's cylinder and piston rod for the stroke ``[lo, hi]``."""
+    body = 0.6 * lo
+    return body, min(hi - body + 0.02, lo)
+
+
 def write_urdf(platform: Platform) -> str:
     """The URDF text of ``platform`` (deterministic: same platform, same bytes)."""
     A = platform.all_base_joints
@@ -93,8 +106,7 @@ def write_urdf(platform: Platform) -> str:
     ):
         redundant = k >= 6
         lo, hi = strokes[k]
-        body = 0.6 * lo
-        rod = min(hi - body + 0.02, lo)
+        body, rod = leg_body_lengths(lo, hi)
         out += [
             f'  <link name="{name}_cross"/>',
             f'  <joint name="{name}_u1" type="revolute">',
@@ -240,7 +252,7 @@ def _visual(xyz: np.ndarray, rpy: np.ndarray, geometry: str, material: str) -> s
 def _base_visuals(platform: Platform) -> list[str]:
     """The base disc, plus a support frame (two posts and a beam) reaching every redundant
     base joint that lies off the base plane."""
-    radius = float(np.max(np.linalg.norm(platform.base_joints[:, :2], axis=1))) + 0.04
+    radius = disc_radii(platform)[0]
     out = [_cylinder_visual(radius, -DISC_THICKNESS, 0.0, "base")]
     w = FRAME_WIDTH
     for A in platform.redundant_base_joints:
@@ -268,7 +280,7 @@ def _base_visuals(platform: Platform) -> list[str]:
 
 def _platform_visuals(platform: Platform) -> list[str]:
     """The platform disc and a post from it to every redundant platform joint."""
-    radius = float(np.max(np.linalg.norm(platform.platform_joints[:, :2], axis=1))) + 0.03
+    radius = disc_radii(platform)[1]
     out = [_cylinder_visual(radius, -DISC_THICKNESS, 0.0, "platform")]
     for b in platform.redundant_platform_joints:
         out.append(_box_visual(0.5 * b, np.abs(b) + FRAME_WIDTH, "platform"))

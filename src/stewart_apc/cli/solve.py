@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 import numpy as np
 from rich.console import Console
@@ -12,12 +11,12 @@ from rich.table import Table
 from stewart_apc.cli import example_epilog
 from stewart_apc.cli.common import (
     add_platform_argument,
+    parse_options,
     parse_vector,
     platform_from_args,
     print_json,
 )
 from stewart_apc.dynamics import MODELS, make_model
-from stewart_apc.errors import InputError
 from stewart_apc.kinematics import check_workspace
 from stewart_apc.pose import pose_from_edge, pose_to_edge
 from stewart_apc.preload import SIGN_PATTERNS, PreloadProblem, PreloadSolution, load_strategy
@@ -53,7 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="option for the strategy, repeatable (values are read as JSON, else as text)",
+        help="option for the strategy, repeatable (numbers and true/false are read as such, "
+        "anything else as text)",
     )
     p.add_argument("--previous", help="previous preload(s) in N, comma-separated (one per leg)")
     p.add_argument("--sign", choices=SIGN_PATTERNS, default="auto", help="sign pattern (Eq. 17)")
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     )
     check_workspace(platform, pose)
     wrench = parse_vector(args.wrench, 6, "--wrench")
-    strategy = load_strategy(args.strategy, **strategy_options(args.strategy_option))
+    strategy = load_strategy(args.strategy, **parse_options(args.strategy_option))
     affine = make_model(args.model, platform).affine(pose, wrench=wrench)
     previous = None
     if args.previous is not None:
@@ -88,21 +88,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         Console().print(solution_table(platform.name, pose, wrench, problem, solution))
     return 0
-
-
-def strategy_options(pairs: list[str]) -> dict:
-    """``["solver=osqp", "smoothing=0.1"]`` to keyword arguments; values parse as JSON when
-    they can (numbers, booleans), as text otherwise (names)."""
-    options = {}
-    for pair in pairs:
-        key, sep, text = pair.partition("=")
-        if not sep or not key:
-            raise InputError("--strategy-option", pair, "expected KEY=VALUE")
-        try:
-            options[key] = json.loads(text)
-        except json.JSONDecodeError:
-            options[key] = text
-    return options
 
 
 def solution_json(problem: PreloadProblem, solution: PreloadSolution) -> dict:

@@ -13,7 +13,7 @@ import numpy as np
 from stewart_apc.cli import example_epilog
 from stewart_apc.cli.common import add_platform_argument, parse_vector, platform_from_args
 from stewart_apc.errors import InputError
-from stewart_apc.pose import DEG, MM
+from stewart_apc.pose import pose_from_edge
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -111,11 +111,7 @@ def run_view(args: argparse.Namespace) -> int:
 
 def _instant(args: argparse.Namespace, platform) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pose (SI), preloads and wrench from the edge-unit options."""
-    if args.pose:
-        edge = parse_vector(args.pose, 6, "pose")
-        pose = np.concatenate([edge[:3] * MM, edge[3:] * DEG])
-    else:
-        pose = platform.home
+    pose = pose_from_edge(parse_vector(args.pose, 6, "pose")) if args.pose else platform.home
     m = platform.n_redundant
     preload = (
         parse_vector(args.preload, m, "preload")

@@ -105,7 +105,8 @@ def test_close_from_active_deactivates_first():
 
 @pytest.mark.timeout(30)
 def test_watchdog_commands_the_safe_value_and_latches_until_reactivated():
-    driver = RecordingDriver({"watchdog_timeout": 0.05})
+    # Long enough that a loaded machine pausing between activate() and write() stays inside it.
+    driver = RecordingDriver({"watchdog_timeout": 1.0})
     driver.configure()
     driver.activate()
     driver.write(VelocityCommand(0.02))

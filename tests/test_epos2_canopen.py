@@ -131,7 +131,7 @@ def test_full_lifecycle_commands_by_rpdo_and_reads_by_tpdo(peer, device, channel
 
 @pytest.mark.timeout(60)
 def test_watchdog_sends_zero_velocity_when_writes_stop(peer, device, channel):
-    driver = make_driver(channel, watchdog_timeout=0.2)
+    driver = make_driver(channel, watchdog_timeout=1.0)
     driver.configure()
     driver.activate()
     driver.write(VelocityCommand(0.02))

@@ -261,7 +261,7 @@ def test_full_lifecycle_moves_the_leg_and_leaves_it_disabled(peer, device, clock
 
 @pytest.mark.timeout(60)
 def test_watchdog_sends_zero_velocity_when_writes_stop(peer, device):
-    driver = make_driver(peer, watchdog_timeout=0.2)
+    driver = make_driver(peer, watchdog_timeout=1.0)
     driver.configure()
     driver.activate()
     driver.write(VelocityCommand(0.02))

@@ -199,10 +199,9 @@ def test_a_pose_setpoint_moves_the_legs_to_its_inverse_kinematics(active, inner)
 
 @pytest.mark.timeout(60)
 def test_controller_holds_the_legs_when_setpoints_stop(active, simulator):
-    # hold_timeout_ms defaults to 50 ms; a pause of a second outlasts it on any machine.
-    time.sleep(1.0)
+    # No set-points past hold_timeout_ms (50 ms by default): the telemetry reports HOLD.
     with pytest.raises(ControllerHold, match="HOLD"):
-        active.read()
+        wait_until(lambda: active.read() is None)
     assert simulator.state is ControllerState.HOLD
 
 

@@ -125,6 +125,18 @@ def collect(driver, n):
     return np.array(readings)
 
 
+def first_fresh_reading(driver):
+    """The first reading once frames flow again; a stall past ``WAIT`` is raised."""
+    deadline = time.monotonic() + WAIT
+    while True:
+        try:
+            return driver.read()
+        except SensorStalled:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.01)
+
+
 @pytest.mark.timeout(60)
 def test_counts_through_the_calibration_give_the_wrench_within_the_noise(configured):
     readings = collect(configured, 60)
@@ -148,11 +160,14 @@ def test_activate_tares_the_present_wrench_to_zero(configured):
 def test_a_stalled_stream_is_a_sensor_stall(configured, peer):
     configured.read()
     peer.inject(stall=True)
-    time.sleep(1.0)
+    # A frame already on its way when the switch flips still arrives: read until stalled.
     with pytest.raises(SensorStalled, match="no good frame"):
-        configured.read()
+        deadline = time.monotonic() + WAIT
+        while time.monotonic() < deadline:
+            configured.read()
+            time.sleep(0.01)
     peer.inject(stall=False)
-    time.sleep(0.1)  # frames flow again: the next read has fresh ones
+    assert first_fresh_reading(configured) is not None
     assert len(collect(configured, 3)) == 3
 
 

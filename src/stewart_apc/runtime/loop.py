@@ -306,10 +306,8 @@ def _run(rig, duration, log_path, drivers, tick, on_tick) -> RunSummary:
                 )
                 state, reason = "safe", "infeasible preload"
                 break
-        hold_pose = pose[min(schedule.index - 1, n - 1)]
-        hold = Desired(
-            hold_pose, np.zeros(6), np.zeros(6), float(change[min(schedule.index - 1, n - 1)])
-        )
+        held = min(schedule.index - 1, n - 1)
+        hold = Desired(pose[held], np.zeros(6), np.zeros(6), float(change[held]))
 
         def ramp_row(phase, telemetry, target):
             last["telemetry"] = telemetry

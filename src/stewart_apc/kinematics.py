@@ -14,7 +14,7 @@ import numpy as np
 
 from stewart_apc.description import Platform
 from stewart_apc.errors import ConvergenceError, InputError, WorkspaceError
-from stewart_apc.pose import cross, dot, euler_rate_matrix, rotation_matrix, skew
+from stewart_apc.pose import cross, dot, euler_rate_matrix, pose_to_edge, rotation_matrix, skew
 
 
 @dataclass(frozen=True)
@@ -158,9 +158,8 @@ def check_workspace(platform: Platform, pose: np.ndarray) -> LegGeometry:
     geometry = leg_geometry(platform, pose)
     for n, why in enumerate(workspace_violations(platform, geometry)):
         if why:
-            edge = np.asarray(pose, dtype=float).reshape(-1, 6)[n]
-            shown = [*(edge[:3] * 1e3).round(3), *np.degrees(edge[3:]).round(3)]
-            raise WorkspaceError("pose", shown, "; ".join(why))
+            shown = pose_to_edge(np.asarray(pose, dtype=float).reshape(-1, 6)[n]).round(3)
+            raise WorkspaceError("pose", shown.tolist(), "; ".join(why))
     return geometry
 
 

@@ -23,6 +23,7 @@ Run ``python -m stewart_apc.urdf`` to regenerate the committed URDF and MJCF fil
 
 from __future__ import annotations
 
+import argparse
 import sys
 import tomllib
 import xml.etree.ElementTree as ET
@@ -297,7 +298,13 @@ def _vec(v: np.ndarray) -> str:
     return " ".join(_num(x) for x in np.asarray(v, dtype=float))
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m stewart_apc.urdf",
+        description="Regenerate urdf/<preset>.urdf and urdf/<preset>.xml (MJCF) from every "
+        "preset TOML in urdf/; the committed files must equal what this writes.",
+    )
+    parser.parse_args(argv)
     for path in generate_files():
         print(path)
     return 0

@@ -60,6 +60,12 @@ class TickOutput:
     velocity: float
 
 
+def task_sign(forces: np.ndarray) -> float:
+    """The sign Eq. 1 holds the legs to for the whole task, from the first tick's leg
+    ``forces``: ``1.0`` (compression) if they sum to zero or more, else ``-1.0`` (tension)."""
+    return 1.0 if forces.sum() >= 0 else -1.0
+
+
 def solve_preload(
     strategy: Strategy,
     a: np.ndarray,
@@ -73,7 +79,7 @@ def solve_preload(
     solution = strategy.solve(problem)
     if sign == "auto":
         # Eq. 1 fixes each leg's sign for the whole task: the first tick chooses it.
-        sign = "compression" if solution.leg_forces.sum() >= 0 else "tension"
+        sign = "compression" if task_sign(solution.leg_forces) > 0 else "tension"
     return solution, problem, sign
 
 

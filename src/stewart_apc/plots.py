@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from stewart_apc.control_tick import task_sign
 from stewart_apc.efficiency import LOW_EFFICIENCY, EfficiencySweep
 
 
@@ -58,7 +59,7 @@ def plot_optimisation(run, path: str | Path, safe_edge: float | None = None) -> 
     fig, (ax_f, ax_p) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True)
     for i in range(6):
         ax_f.plot(run.t, run.leg_forces[:, i], lw=1.2, label=f"leg {i + 1}")
-    sign = 1.0 if run.leg_forces[0].sum() >= 0 else -1.0
+    sign = task_sign(run.leg_forces[0])
     ax_f.axhline(
         sign * run.limits_threshold,
         color="#e7298a",

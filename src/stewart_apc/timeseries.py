@@ -9,6 +9,9 @@ import numpy as np
 
 from stewart_apc.errors import InputError
 
+POSE_COLUMNS = ("x_m", "y_m", "z_m", "rx_rad", "ry_rad", "rz_rad")
+WRENCH_COLUMNS = ("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
+
 
 def write_columns(columns: dict[str, np.ndarray], path: str | Path) -> Path:
     """Write equal-length named columns to ``path`` (``.csv`` or ``.parquet``)."""

@@ -36,9 +36,9 @@ from stewart_apc.runtime.safe_state import SafeStateReport, enter_safe_state
 from stewart_apc.runtime.schedule import FixedRateSchedule, Jitter
 from stewart_apc.runtime.tick_log import TickLog
 from stewart_apc.sim.force_tracking import leg_parameters
+from stewart_apc.timeseries import WRENCH_COLUMNS
 from stewart_apc.trajectories import platform_trajectory
 
-WRENCH = ("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
 COLUMNS = [
     "tick",
     "t_s",
@@ -53,7 +53,7 @@ COLUMNS = [
     "ballscrew_target_m",
     "ballscrew_m",
     "velocity_command_m_s",
-    *WRENCH,
+    *WRENCH_COLUMNS,
     *(f"leg_{i}_N" for i in range(1, 7)),
     *(f"length_{i}_m" for i in range(1, 7)),
     "hexapod_state",
@@ -258,20 +258,15 @@ def _run(rig, duration, log_path, drivers, tick, on_tick) -> RunSummary:
                 wrench = np.asarray(load_cell.read().wrench)
                 telemetry = hexapod.read()
                 actuator = cycle.latest()
-            except DriverFault as fault:
-                faults.append(_fault(k, fault))
-                state, reason = "safe", f"{type(fault).__name__}: {fault}"
-                break
-            last.update(telemetry=telemetry, actuator=actuator, wrench=wrench.tolist())
-            desired = Desired(pose[k], twist[k], accel[k], float(change[k]))
-            measurement = Measurement(
-                time.monotonic(),
-                wrench,
-                np.array([telemetry.load_stud]),
-                actuator.position - offset,
-            )
-            out = tick(desired, measurement)
-            try:
+                last.update(telemetry=telemetry, actuator=actuator, wrench=wrench.tolist())
+                desired = Desired(pose[k], twist[k], accel[k], float(change[k]))
+                measurement = Measurement(
+                    time.monotonic(),
+                    wrench,
+                    np.array([telemetry.load_stud]),
+                    actuator.position - offset,
+                )
+                out = tick(desired, measurement)
                 hexapod.write(setpoints[k])
             except DriverFault as fault:
                 faults.append(_fault(k, fault))

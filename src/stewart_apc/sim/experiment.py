@@ -90,6 +90,7 @@ from stewart_apc.sim.ballscrew import (
     pack_params,
 )
 from stewart_apc.sim.force_tracking import leg_parameters
+from stewart_apc.timeseries import WRENCH_COLUMNS
 from stewart_apc.trajectories import LoadCase, platform_trajectory
 from stewart_apc.urdf import write_urdf
 
@@ -314,7 +315,7 @@ class ExperimentRun:
             cols[f"leg_{j + 1}_N"] = self.leg_forces[:, j]
         held_meas = _hold(self.t_measured, self.t)
         held_tick = _hold(self.t_tick, self.t)
-        for j, name in enumerate(("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")):
+        for j, name in enumerate(WRENCH_COLUMNS):
             cols[name] = self.wrench[:, j]
             cols[f"measured_{name}"] = self.measured[held_meas, j]
         cols["preload_desired_N"] = self.preload_desired[held_tick]

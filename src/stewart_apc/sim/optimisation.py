@@ -15,12 +15,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stewart_apc.control_tick import solve_preload
+from stewart_apc.control_tick import solve_preload, task_sign
 from stewart_apc.description import Platform
 from stewart_apc.dynamics import make_model
 from stewart_apc.environment import StiffEnvironment
 from stewart_apc.errors import InputError
 from stewart_apc.preload import Status, Strategy
+from stewart_apc.timeseries import POSE_COLUMNS, WRENCH_COLUMNS
 from stewart_apc.trajectories import LoadCase, platform_trajectory
 
 # Table 4's stiffness is lost. These values (N/mm, N*m/deg) make the x-shear case's optimal
@@ -55,7 +56,7 @@ class OptimisationRun:
     def violations(self) -> np.ndarray:
         """Per tick: some leg outside the backlash-free region of Eq. 1 (one sign, set by
         the first tick, for the whole task; ``f_bt <= |f_i| <= f_max``)."""
-        sign = 1.0 if self.leg_forces[0].sum() >= 0 else -1.0
+        sign = task_sign(self.leg_forces[0])
         signed = sign * self.leg_forces
         return np.any((signed < self.limits_threshold) | (signed > self.limits_max), axis=1)
 
@@ -79,9 +80,9 @@ class OptimisationRun:
     def columns(self) -> dict[str, np.ndarray]:
         """Flat named columns for CSV or Parquet."""
         cols = {"t_s": self.t}
-        for j, name in enumerate(("x_m", "y_m", "z_m", "rx_rad", "ry_rad", "rz_rad")):
+        for j, name in enumerate(POSE_COLUMNS):
             cols[name] = self.pose[:, j]
-        for j, name in enumerate(("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")):
+        for j, name in enumerate(WRENCH_COLUMNS):
             cols[name] = self.wrench[:, j]
             cols[f"measured_{name}"] = self.measured[:, j]
         for j in range(self.preload.shape[1]):

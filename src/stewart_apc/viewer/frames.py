@@ -13,9 +13,8 @@ from stewart_apc.description import Platform
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError, WorkspaceError
 from stewart_apc.kinematics import check_workspace
+from stewart_apc.timeseries import POSE_COLUMNS, WRENCH_COLUMNS
 
-POSE_COLUMNS = ("x_m", "y_m", "z_m", "rx_rad", "ry_rad", "rz_rad")
-WRENCH_COLUMNS = ("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
 LEG_COLUMNS = tuple(f"leg_{k}_N" for k in range(1, 7))
 MAX_FRAMES = 300
 

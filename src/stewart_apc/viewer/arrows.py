@@ -12,7 +12,8 @@ HEAD_LENGTH = 0.06
 # an arrow never quite vanishes: a zero scale would make its rotation undefined
 MIN_LENGTH = 1e-6
 
-_Y_TO_Z = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+# meshcat's cylinder (three.js) runs along y; Pinocchio's (coal, URDF) along z
+Y_TO_Z = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 
 
 def arrow_meshes(rgb: tuple[float, float, float]) -> dict[str, mg.Mesh]:
@@ -35,7 +36,7 @@ def arrow_matrices(origin: np.ndarray, vector: np.ndarray) -> dict[str, np.ndarr
     length = np.maximum(norm, MIN_LENGTH)
     # a zero vector gets a vanishing arrow along z
     direction = np.where(norm[:, None] > 0.0, vector / length[:, None], [[0.0, 0.0, 1.0]])
-    R = _frames_along(direction) @ _Y_TO_Z
+    R = _frames_along(direction) @ Y_TO_Z
     head = np.minimum(length, HEAD_LENGTH)
     shaft = np.maximum(length - head, MIN_LENGTH)
     out = {}

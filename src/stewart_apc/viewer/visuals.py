@@ -11,11 +11,10 @@ import numpy as np
 import pinocchio as pin
 
 from stewart_apc.errors import InputError
+from stewart_apc.viewer.arrows import Y_TO_Z
 
-# meshcat's cylinder (three.js) runs along y; Pinocchio's (coal, URDF) along z
-_Y_TO_Z = np.array(
-    [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
-)
+# where a meshcat cylinder (along y) sits in its URDF geometry frame (along z)
+_CYLINDER = pin.SE3(Y_TO_Z, np.zeros(3)).homogeneous
 
 
 @dataclass(frozen=True)
@@ -42,7 +41,7 @@ def urdf_visuals(model: pin.Model, urdf_text: str) -> tuple[pin.GeometryModel, l
                 link=model.frames[obj.parentFrame].name,
                 geometry=_primitive(obj),
                 colour=tuple(float(c) for c in obj.meshColor),
-                intrinsic=_Y_TO_Z if isinstance(obj.geometry, coal.Cylinder) else np.eye(4),
+                intrinsic=_CYLINDER if isinstance(obj.geometry, coal.Cylinder) else np.eye(4),
             )
         )
     return geometry, out

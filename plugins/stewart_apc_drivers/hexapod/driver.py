@@ -48,6 +48,33 @@ VENDOR_ID = 0x53545750  # "STWP": the simulator's and the reference firmware's v
 FAULTS = AMPLIFIER_FAULT_MASK | FOLLOWING_ERROR | STROKE_LIMIT
 
 
+def identity_config(config: Mapping[str, Any], name: str) -> tuple[int, int | None]:
+    """The expected ``vendor_id`` (default :data:`VENDOR_ID`) and ``product_code`` (``None``:
+    any) of ``config``."""
+    vendor_id = integer(config, "vendor_id", name, default=VENDOR_ID, low=0)
+    if "product_code" not in config:
+        return vendor_id, None
+    return vendor_id, integer(config, "product_code", name, low=0)
+
+
+def checked_telemetry(telemetry: Telemetry, name: str, active: bool) -> Telemetry:
+    """``telemetry``, unless it reports a fault (:class:`DeviceFault`) or, while the driver
+    is ``active``, a controller that is not enabled (:class:`ControllerHold`)."""
+    if telemetry.fault_bits & FAULTS:
+        raise DeviceFault(
+            telemetry.fault_bits,
+            describe_faults(telemetry.fault_bits),
+            int(telemetry.state),
+            (),
+        )
+    if active and telemetry.state is not ControllerState.ENABLED:
+        raise ControllerHold(
+            f"{name}: controller is {telemetry.state.name} "
+            f"({describe_faults(telemetry.fault_bits)})"
+        )
+    return telemetry
+
+
 class HexapodUdpDriver(Driver[Telemetry, LegLengthCommand | PoseCommand]):
     """The hexapod controller: ``host``, ``port``; see ``docs/hexapod-wire-format.md``.
 
@@ -67,10 +94,7 @@ class HexapodUdpDriver(Driver[Telemetry, LegLengthCommand | PoseCommand]):
         self._retries = integer(config, "retries", self.name, default=2, low=0, high=10)
         self._stale_timeout = positive(config, "stale_timeout", self.name, default=0.05)
         self._reorder_tolerance = integer(config, "reorder_tolerance", self.name, default=0, low=0)
-        self._vendor_id = integer(config, "vendor_id", self.name, default=VENDOR_ID, low=0)
-        self._product_code = (
-            integer(config, "product_code", self.name, low=0) if "product_code" in config else None
-        )
+        self._vendor_id, self._product_code = identity_config(config, self.name)
         self._stroke = _stroke(config.get("stroke_mm"), f"{self.name}.stroke_mm")
         self._max_speed = positive(config, "max_speed_mm_s", self.name, default=50.0) * 1e-3
         self._hold_timeout = positive(config, "hold_timeout_ms", self.name, default=50.0) * 1e-3
@@ -120,20 +144,7 @@ class HexapodUdpDriver(Driver[Telemetry, LegLengthCommand | PoseCommand]):
         self._on_write(self._safe_command())
 
     def _on_read(self) -> Telemetry:
-        telemetry = self._newest()
-        if telemetry.fault_bits & FAULTS:
-            raise DeviceFault(
-                telemetry.fault_bits,
-                describe_faults(telemetry.fault_bits),
-                int(telemetry.state),
-                (),
-            )
-        if self._state is LifecycleState.ACTIVE and telemetry.state is not ControllerState.ENABLED:
-            raise ControllerHold(
-                f"{self.name}: controller is {telemetry.state.name} "
-                f"({describe_faults(telemetry.fault_bits)})"
-            )
-        return telemetry
+        return checked_telemetry(self._newest(), self.name, self._state is LifecycleState.ACTIVE)
 
     def _on_write(self, command: LegLengthCommand | PoseCommand) -> None:
         if isinstance(command, LegLengthCommand):

@@ -36,16 +36,15 @@ from typing import Any
 from stewart_apc.drivers.base import Driver, LifecycleState
 from stewart_apc.drivers.faults import (
     ConnectionLost,
-    DeviceFault,
     IdentityMismatch,
     ProtocolError,
 )
 from stewart_apc.errors import InputError
 from stewart_apc_drivers.epos2.settings import integer, positive, text
-from stewart_apc_drivers.hexapod.driver import FAULTS, VENDOR_ID
+from stewart_apc_drivers.hexapod.driver import checked_telemetry, identity_config
 from stewart_apc_drivers.hexapod.freshness import TelemetryFreshness
-from stewart_apc_drivers.hexapod.values import ControllerHold, LegLengthCommand
-from stewart_apc_drivers.hexapod.wire import ControllerState, Telemetry, describe_faults
+from stewart_apc_drivers.hexapod.values import LegLengthCommand
+from stewart_apc_drivers.hexapod.wire import ControllerState, Telemetry
 
 TELEMETRY_FIELDS = (
     "sequence",
@@ -149,10 +148,7 @@ class HexapodFpgaDriver(Driver[Telemetry, LegLengthCommand]):
         self.map = parse_map(config.get("map"), f"{self.name}.map")
         self._stale_timeout = positive(config, "stale_timeout", self.name, default=0.05)
         self._reorder_tolerance = integer(config, "reorder_tolerance", self.name, default=0, low=0)
-        self._vendor_id = integer(config, "vendor_id", self.name, default=VENDOR_ID, low=0)
-        self._product_code = (
-            integer(config, "product_code", self.name, low=0) if "product_code" in config else None
-        )
+        self._vendor_id, self._product_code = identity_config(config, self.name)
         self._factory = session_factory
         self._session = None
         self._fresh = TelemetryFreshness(self.name, self._stale_timeout, self._reorder_tolerance)
@@ -189,14 +185,9 @@ class HexapodFpgaDriver(Driver[Telemetry, LegLengthCommand]):
 
     def _on_read(self) -> Telemetry:
         self._drain()
-        telemetry = self._fresh.newest()
-        if telemetry.fault_bits & FAULTS:
-            raise DeviceFault(
-                telemetry.fault_bits, describe_faults(telemetry.fault_bits), telemetry.state, ()
-            )
-        if self._state is LifecycleState.ACTIVE and telemetry.state is not ControllerState.ENABLED:
-            raise ControllerHold(f"{self.name}: target is {telemetry.state.name}")
-        return telemetry
+        return checked_telemetry(
+            self._fresh.newest(), self.name, self._state is LifecycleState.ACTIVE
+        )
 
     def _on_write(self, command: LegLengthCommand) -> None:
         if not isinstance(command, LegLengthCommand):

@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
+
 from stewart_apc.preload import PreloadProblem, PreloadSolution, Status, Strategy, safe_margin
 from stewart_apc_strategies.interval import (
     fast_solution,
@@ -78,7 +80,8 @@ class IncrementalStrategy(Strategy):
             status = Status.DANGER
         else:
             status = Status.INFEASIBLE
-        return fast_solution(problem, a, b, x, status, self.name, started)
+        forces = np.array([ai + bi * x for ai, bi in zip(a, b, strict=True)])
+        return fast_solution(problem, x, forces, status, self.name, started)
 
 
 def _first_safe_on_grid(p, d, intervals, safe, cost) -> float | None:

@@ -16,15 +16,21 @@ one whose clamp lies nearest :math:`x^\star`.
 When the safe set is empty, the preload of least violation minimises the convex
 piecewise-linear :math:`V(x) = \max_i \max(\ell - \sigma f_i, \sigma f_i - u)`, also in closed
 form (see :func:`least_violation`).
+
+The maths is compiled by numba: on six legs a tick costs Python's per-operation overhead, not
+arithmetic. The kernels take the problem's patterns and redundant ranges as flags
+(:func:`problem_flags`): compression first, then tension; the negative range first, then the
+positive, the order of :attr:`PreloadProblem.patterns` and
+:attr:`PreloadProblem.redundant_ranges`, which decides ties.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from operator import mul
 
 import numpy as np
+from numba import njit
 
 from stewart_apc.errors import InputError
 from stewart_apc.preload import (
@@ -38,6 +44,8 @@ from stewart_apc.preload import (
 Interval = tuple[float, float, float]
 """``(low, high, sigma)``: preloads in ``[low, high]`` keep every leg safe under ``sigma``."""
 
+_STATUS = (Status.OPTIMAL, Status.DANGER, Status.INFEASIBLE)
+
 
 class IntervalStrategy(Strategy):
     """Exact Eqs. 16-18 for m = 1 by interval intersection and a clamped 1-D minimiser."""
@@ -47,51 +55,185 @@ class IntervalStrategy(Strategy):
 
     def solve(self, problem: PreloadProblem) -> PreloadSolution:
         started = time.perf_counter()
-        a, b = scalar_model(problem)
-        x_star = -sum(map(mul, a, b)) / (sum(map(mul, b, b)) + 1.0)
-        intervals = safe_intervals(a, b, problem)
-        window = step_window(problem, default=False)
-        if window is not None:
-            reachable = [
-                (max(lo, window[0]), min(hi, window[1]), s)
-                for lo, hi, s in intervals
-                if lo <= window[1] and hi >= window[0]
-            ]
-        else:
-            reachable = intervals
-        if reachable:
-            x = nearest_point(reachable, x_star)
-            status = Status.OPTIMAL
-        elif intervals:
-            p = float(problem.start[0])
-            x = p + _clamp(nearest_point(intervals, p) - p, problem.limits.step)
-            status = Status.DANGER
-        else:
-            x = least_violation(a, b, problem, window, x_star)
-            status = Status.INFEASIBLE
-        return fast_solution(problem, a, b, x, status, self.name, started)
+        require_one_leg(problem)
+        window = problem.uses_step_limit(False)
+        p = float(problem.start[0]) if window else 0.0
+        forces = np.empty(6)
+        x, status = interval_optimum(
+            problem.a,
+            problem.B,
+            *problem_flags(problem),
+            window,
+            p,
+            float(problem.limits.step),
+            forces,
+        )
+        return fast_solution(problem, x, forces, _STATUS[status], self.name, started)
 
 
 def scalar_model(problem: PreloadProblem) -> tuple[list[float], list[float]]:
     """``(a, b)`` as Python floats: scalar arithmetic on six numbers beats numpy calls."""
+    require_one_leg(problem)
+    return problem.a.tolist(), problem.B.ravel().tolist()
+
+
+def require_one_leg(problem: PreloadProblem) -> None:
     if problem.m != 1:
         raise InputError(
             "B",
             f"shape {problem.B.shape}",
             "this strategy handles one redundant leg (m = 1); use qp or lp for m > 1",
         )
-    return problem.a.tolist(), problem.B.ravel().tolist()
 
 
-def safe_intervals(a: list[float], b: list[float], problem: PreloadProblem) -> list[Interval]:
-    """The safe set of Eqs. 17-18 within the redundant range, as disjoint intervals."""
+def problem_flags(
+    problem: PreloadProblem,
+) -> tuple[float, float, bool, bool, float, float, bool, bool]:
+    """``(lo, hi, compression, tension, r_min, r_max, negative, positive)``: the safe bounds of
+    Eq. 18, which patterns of Eq. 17 are allowed, the redundant range and which of its signs."""
+    lim = problem.limits
     lo, hi = problem.safe_bounds
-    out = []
-    for sigma in problem.patterns:
-        # sigma f_i in [lo, hi] is f_i in [f_lo, f_hi]; a plain loop beats numpy on six legs.
+    return (
+        float(lo),
+        float(hi),
+        problem.sign != "tension",
+        problem.sign != "compression",
+        float(lim.redundant_min),
+        float(lim.redundant_max),
+        lim.redundant_sign != "compression",
+        lim.redundant_sign != "tension",
+    )
+
+
+def safe_intervals(a, b, problem: PreloadProblem) -> list[Interval]:
+    """The safe set of Eqs. 17-18 within the redundant range, as disjoint intervals."""
+    out = np.empty((4, 3))
+    n = _safe_intervals(
+        np.asarray(a, dtype=float), np.asarray(b, dtype=float).ravel(), *problem_flags(problem), out
+    )
+    return [tuple(row) for row in out[:n].tolist()]
+
+
+def nearest_point(intervals: list[Interval], x: float) -> float:
+    """The point of the union of ``intervals`` nearest ``x``."""
+    table = np.array(intervals, dtype=float).reshape(-1, 3)
+    return _nearest_point(table, len(table), x)
+
+
+def least_violation(
+    a, b, problem: PreloadProblem, window: tuple[float, float] | None, fallback: float
+) -> float:
+    """:func:`_least_violation` for ``(a, b)`` and an optional step window ``(low, high)``."""
+    w_lo, w_hi = window if window is not None else (0.0, 0.0)
+    return _least_violation(
+        np.asarray(a, dtype=float),
+        np.asarray(b, dtype=float).ravel(),
+        *problem_flags(problem),
+        window is not None,
+        float(w_lo),
+        float(w_hi),
+        float(fallback),
+    )
+
+
+def fast_solution(
+    problem: PreloadProblem,
+    x: float,
+    forces: np.ndarray,
+    status: Status,
+    strategy: str,
+    started: float,
+) -> PreloadSolution:
+    """:meth:`PreloadProblem.solution` for m = 1 given the leg forces at ``x`` (the hot path)."""
+    listed = forces.tolist()
+    margin = safe_margin(listed, problem)
+    violation = 0.0
+    if status is Status.INFEASIBLE:
+        outside = min(max(l - x, x - r, 0.0) for l, r in problem.redundant_ranges)
+        violation = max(-margin, outside)
+    return PreloadSolution.of(
+        np.array([x]),
+        forces,
+        status,
+        margin,
+        math.hypot(*listed, x),
+        time.perf_counter() - started,
+        violation,
+        strategy,
+    )
+
+
+@njit(cache=True)
+def interval_optimum(
+    a, B, lo, hi, compression, tension, r_min, r_max, negative, positive, window, p, step, forces
+):
+    """The optimal preload and its status (0 optimal, 1 danger, 2 infeasible); ``forces``
+    receives :math:`a + b x`. With ``window``, the step limit ``|x - p| <= step`` is on."""
+    b = B[:, 0]
+    ab, bb = 0.0, 0.0
+    for i in range(6):
+        ab += a[i] * b[i]
+        bb += b[i] * b[i]
+    x_star = -ab / (bb + 1.0)
+    intervals = np.empty((4, 3))
+    n = _safe_intervals(
+        a, b, lo, hi, compression, tension, r_min, r_max, negative, positive, intervals
+    )
+    w_lo, w_hi = p - step, p + step
+    reachable = np.empty((4, 3))
+    k = 0
+    for j in range(n):
+        l, r = intervals[j, 0], intervals[j, 1]
+        if not window:
+            reachable[k] = intervals[j]
+            k += 1
+        elif l <= w_hi and r >= w_lo:
+            reachable[k, 0] = max(l, w_lo)
+            reachable[k, 1] = min(r, w_hi)
+            reachable[k, 2] = intervals[j, 2]
+            k += 1
+    if k > 0:
+        x = _nearest_point(reachable, k, x_star)
+        status = 0
+    elif n > 0:
+        move = _nearest_point(intervals, n, p) - p
+        x = p + (-step if move < -step else step if move > step else move)
+        status = 1
+    else:
+        x = _least_violation(
+            a,
+            b,
+            lo,
+            hi,
+            compression,
+            tension,
+            r_min,
+            r_max,
+            negative,
+            positive,
+            window,
+            w_lo,
+            w_hi,
+            x_star,
+        )
+        status = 2
+    for i in range(6):
+        forces[i] = a[i] + b[i] * x
+    return x, status
+
+
+@njit(cache=True)
+def _safe_intervals(a, b, lo, hi, compression, tension, r_min, r_max, negative, positive, out):
+    """The safe set into the rows ``(low, high, sigma)`` of ``out``; returns how many."""
+    n = 0
+    for sigma in (1.0, -1.0):
+        if (sigma > 0.0 and not compression) or (sigma < 0.0 and not tension):
+            continue
+        # sigma f_i in [lo, hi] is f_i in [f_lo, f_hi].
         f_lo, f_hi = (lo, hi) if sigma > 0.0 else (-hi, -lo)
         left, right = -math.inf, math.inf
-        for ai, bi in zip(a, b, strict=True):
+        for i in range(6):
+            ai, bi = a[i], b[i]
             if bi > 0.0:
                 l, r = (f_lo - ai) / bi, (f_hi - ai) / bi
             elif bi < 0.0:
@@ -105,41 +247,48 @@ def safe_intervals(a: list[float], b: list[float], problem: PreloadProblem) -> l
                 left = l
             if r < right:
                 right = r
-        for rl, rr in problem.redundant_ranges:
+        for rl, rr, allowed in ((-r_max, -r_min, negative), (r_min, r_max, positive)):
+            if not allowed:
+                continue
             l = left if left > rl else rl
             r = right if right < rr else rr
             if l <= r:
-                out.append((l, r, sigma))
-    return out
+                out[n, 0], out[n, 1], out[n, 2] = l, r, sigma
+                n += 1
+    return n
 
 
-def step_window(problem: PreloadProblem, default: bool) -> tuple[float, float] | None:
-    """``[p - dmax, p + dmax]`` around the previous preload when the step limit is on."""
-    if not problem.uses_step_limit(default):
-        return None
-    p = float(problem.start[0])
-    return p - problem.limits.step, p + problem.limits.step
-
-
-def nearest_point(intervals: list[Interval], x: float) -> float:
-    """The point of the union of ``intervals`` nearest ``x``."""
+@njit(cache=True)
+def _nearest_point(intervals, n, x):
+    """The point of the union of the first ``n`` rows of ``intervals`` nearest ``x``."""
     best, gap = x, math.inf
-    for lo, hi, _ in intervals:
+    for j in range(n):
+        lo, hi = intervals[j, 0], intervals[j, 1]
         y = lo if x < lo else hi if x > hi else x
         if abs(y - x) < gap:
             best, gap = y, abs(y - x)
     return best
 
 
-def least_violation(
-    a: list[float],
-    b: list[float],
-    problem: PreloadProblem,
-    window: tuple[float, float] | None,
-    fallback: float,
-) -> float:
+@njit(cache=True)
+def _least_violation(
+    a,
+    b,
+    lo,
+    hi,
+    compression,
+    tension,
+    r_min,
+    r_max,
+    negative,
+    positive,
+    window,
+    w_lo,
+    w_hi,
+    fallback,
+):
     r"""The preload of least maximum violation of Eq. 18 over the redundant range (and the
-    step window, when it meets the range).
+    step window ``[w_lo, w_hi]``, when ``window`` and it meets the range).
 
     Per pattern, :math:`V` is the maximum of lines :math:`s_k x + c_k`, two per leg with
     opposite slopes. Its minimum over :math:`\mathbb{R}` is the highest crossing of a rising
@@ -148,70 +297,60 @@ def least_violation(
     :math:`V` is convex. Without rising (falling) lines :math:`V` is monotone and the lower
     (upper) end is best; with neither it is flat and ``fallback`` is clamped instead.
     """
-    lo, hi = problem.safe_bounds
-    boxes = list(problem.redundant_ranges)
-    if window is not None:
-        inside = [
-            (max(l, window[0]), min(r, window[1]))
-            for l, r in boxes
-            if l <= window[1] and r >= window[0]
-        ]
-        boxes = inside or boxes
+    ranges = np.empty((2, 2))
+    n_ranges = 0
+    for rl, rr, allowed in ((-r_max, -r_min, negative), (r_min, r_max, positive)):
+        if allowed:
+            ranges[n_ranges, 0], ranges[n_ranges, 1] = rl, rr
+            n_ranges += 1
+    boxes = ranges.copy()
+    n_boxes = n_ranges
+    if window:
+        inside = 0
+        for j in range(n_ranges):
+            l, r = ranges[j, 0], ranges[j, 1]
+            if l <= w_hi and r >= w_lo:
+                boxes[inside, 0], boxes[inside, 1] = max(l, w_lo), min(r, w_hi)
+                inside += 1
+        if inside > 0:
+            n_boxes = inside
+        else:
+            boxes[:] = ranges
+    slopes = np.empty(12)
+    offsets = np.empty(12)
     best_x, best_v = fallback, math.inf
-    for sigma in problem.patterns:
-        lines = []
-        for ai, bi in zip(a, b, strict=True):
-            lines.append((-sigma * bi, lo - sigma * ai))
-            lines.append((sigma * bi, sigma * ai - hi))
-        rising = [ln for ln in lines if ln[0] > 0.0]
-        falling = [ln for ln in lines if ln[0] < 0.0]
+    for sigma in (1.0, -1.0):
+        if (sigma > 0.0 and not compression) or (sigma < 0.0 and not tension):
+            continue
+        for i in range(6):
+            slopes[2 * i], offsets[2 * i] = -sigma * b[i], lo - sigma * a[i]
+            slopes[2 * i + 1], offsets[2 * i + 1] = sigma * b[i], sigma * a[i] - hi
+        rising = falling = False
         height, x0 = -math.inf, fallback
-        for sp, cp in rising:
-            for sq, cq in falling:
-                x = (cq - cp) / (sp - sq)
-                y = sp * x + cp
-                if y > height:
-                    height, x0 = y, x
-        for l, r in boxes:
+        for u in range(12):
+            sp, cp = slopes[u], offsets[u]
+            if sp <= 0.0:
+                falling = falling or sp < 0.0
+                continue
+            rising = True
+            for v in range(12):
+                sq, cq = slopes[v], offsets[v]
+                if sq < 0.0:
+                    x = (cq - cp) / (sp - sq)
+                    y = sp * x + cp
+                    if y > height:
+                        height, x0 = y, x
+        for j in range(n_boxes):
+            l, r = boxes[j, 0], boxes[j, 1]
             if rising and not falling:
                 x = l
             elif falling and not rising:
                 x = r
             else:
                 x = min(max(x0, l), r)
-            v = max(s * x + c for s, c in lines)
-            if v < best_v:
-                best_x, best_v = x, v
+            worst = -math.inf
+            for u in range(12):
+                worst = max(worst, slopes[u] * x + offsets[u])
+            if worst < best_v:
+                best_x, best_v = x, worst
     return best_x
-
-
-def fast_solution(
-    problem: PreloadProblem,
-    a: list[float],
-    b: list[float],
-    x: float,
-    status: Status,
-    strategy: str,
-    started: float,
-) -> PreloadSolution:
-    """:meth:`PreloadProblem.solution` for m = 1 in scalar arithmetic (the hot path)."""
-    forces = [ai + bi * x for ai, bi in zip(a, b, strict=True)]
-    margin = safe_margin(forces, problem)
-    violation = 0.0
-    if status is Status.INFEASIBLE:
-        outside = min(max(l - x, x - r, 0.0) for l, r in problem.redundant_ranges)
-        violation = max(-margin, outside)
-    return PreloadSolution(
-        preload=np.array([x]),
-        leg_forces=np.array(forces),
-        status=status,
-        margin=margin,
-        cost=math.hypot(*forces, x),
-        solve_time_s=time.perf_counter() - started,
-        violation_N=violation,
-        strategy=strategy,
-    )
-
-
-def _clamp(x: float, bound: float) -> float:
-    return -bound if x < -bound else bound if x > bound else x

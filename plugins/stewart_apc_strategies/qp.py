@@ -30,6 +30,7 @@ import warnings
 import numpy as np
 import qpsolvers
 import scipy.sparse as sp
+from numba import njit
 
 from stewart_apc.errors import InputError
 from stewart_apc.preload import (
@@ -68,14 +69,18 @@ class QpStrategy(Strategy):
         self.smoothing = smoothing
         self._sparse = solver in qpsolvers.sparse_solvers
         self._patterns: dict[tuple[int, int], sp.csc_matrix] = {}
+        self._safe_zones: dict[tuple[int, float], np.ndarray | sp.csc_matrix] = {}
+        self._identities: dict[int, np.ndarray] = {}
 
     def solve(self, problem: PreloadProblem) -> PreloadSolution:
         started = time.perf_counter()
         scale = problem.limits.max_force
         m = problem.m
         B = problem.B
-        H = B.T @ B + (1.0 + self.smoothing) * np.eye(m)
-        q = B.T @ problem.a / scale - self.smoothing * problem.start / scale
+        H = B.T @ B + self._identity(m)
+        q = B.T @ problem.a / scale
+        if self.smoothing:
+            q -= self.smoothing * problem.start / scale
         window = problem.uses_step_limit(self.step_limit_default)
         best = self._minimise(problem, H, q, window)
         if best is not None:
@@ -94,32 +99,71 @@ class QpStrategy(Strategy):
         if hull is None:
             return None
         lb, ub = hull[0] / scale, hull[1] / scale
-        H_inv = np.linalg.inv(H)
+        P = self._matrix(2.0 * H)
+        q2 = 2.0 * q
         # The pattern the load already leans towards first; the other only if its lower bound
         # can beat the first's optimum (one QP per tick in the common case).
         lean = 1.0 if problem.a.sum() >= 0.0 else -1.0
         boxes: list | None = None
         best, best_cost = None, math.inf
         for sigma in sorted(problem.patterns, key=lambda s: -s * lean):
-            G, h = safe_zone_rows(problem, sigma, scale)
-            if best is not None and _lower_bound(H_inv, q, G, h) >= best_cost:
+            G, h = self._safe_zone(problem, sigma, scale)
+            if (
+                best is not None
+                and _lower_bound(H, q, self._columns(G)[:, :12].T, h[:12]) >= best_cost
+            ):
                 continue
-            x = self._qp(H, q, G, h, lb, ub)
+            x = self._qp(P, q2, G, h, lb, ub)
             if x is not None and not inside_redundant_range(x * scale, problem, _GAP_TOL * scale):
                 boxes = boxes or redundant_boxes(problem, window)
-                found = [self._qp(H, q, G, h, bl / scale, bu / scale) for bl, bu in boxes]
+                found = [self._qp(P, q2, G, h, bl / scale, bu / scale) for bl, bu in boxes]
                 found = [s for s in found if s is not None]
                 x = min(found, key=lambda s: _cost(H, q, s)) if found else None
-            if x is not None and _cost(H, q, x) < best_cost:
-                best, best_cost = x, _cost(H, q, x)
+            if x is not None:
+                cost = _cost(H, q, x)
+                if cost < best_cost:
+                    best, best_cost = x, cost
         return best
 
-    def _qp(self, H, q, G, h, lb, ub) -> np.ndarray | None:
-        # Bounds go in as rows: qpsolvers' own box stacking costs more than the solve.
-        m = len(q)
-        G = np.vstack([G, np.eye(m), -np.eye(m)])
-        h = np.concatenate([h, ub, -lb])
-        return self._run(qpsolvers.Problem(self._matrix(2.0 * H), 2.0 * q, self._matrix(G), h))
+    def _qp(self, P, q2, G, h, lb, ub) -> np.ndarray | None:
+        # Bounds go in as rows (laid out by _safe_zone): qpsolvers' own box stacking costs
+        # more than the solve.
+        m = len(lb)
+        h = h.copy()
+        h[12 : 12 + m] = ub
+        np.negative(lb, out=h[12 + m :])
+        return self._run(qpsolvers.Problem(P, q2, G, h))
+
+    def _safe_zone(self, problem: PreloadProblem, sigma: float, scale: float):
+        """:func:`safe_zone_rows` with room for the bounds: ``G = [-sigma B; sigma B; I; -I]``
+        as the backend wants it and ``h`` with its bound rows left to :meth:`_qp`. The sparse
+        ``G`` of a shape and pattern is built once and its two ``B`` blocks overwritten."""
+        m = problem.m
+        lo, hi = problem.safe_bounds
+        h = np.empty(12 + 2 * m)
+        key = (m, sigma)
+        G = self._safe_zones.get(key)
+        if G is None:
+            dense = np.vstack([np.zeros((12, m)), np.eye(m), -np.eye(m)])
+            G = self._safe_zones[key] = (
+                sp.csc_matrix(np.ones(dense.shape)) if self._sparse else dense
+            )
+            self._columns(G)[:] = dense.T
+        columns = self._columns(G)
+        _fill_safe_zone(problem.a, problem.B, sigma, float(lo), float(hi), float(scale), columns, h)
+        return G, h
+
+    def _columns(self, G) -> np.ndarray:
+        """``G.T`` as a writable view of ``G``'s storage (the column-major data when sparse)."""
+        if self._sparse:
+            return G.data.reshape(G.shape[1], G.shape[0])
+        return G.T
+
+    def _identity(self, m: int) -> np.ndarray:
+        identity = self._identities.get(m)
+        if identity is None:
+            identity = self._identities[m] = (1.0 + self.smoothing) * np.eye(m)
+        return identity
 
     def _least_violation(self, problem: PreloadProblem, window: bool) -> np.ndarray:
         """Minimise the largest violation ``t`` over the patterns and sign boxes (an LP)."""
@@ -173,19 +217,52 @@ def _cost(H: np.ndarray, q: np.ndarray, x: np.ndarray) -> float:
     return float(x @ H @ x + 2.0 * q @ x)
 
 
-def _lower_bound(H_inv: np.ndarray, q: np.ndarray, G: np.ndarray, h: np.ndarray) -> float:
+@njit(cache=True)
+def _lower_bound(H, q, G, h):
     r"""A lower bound on the scaled cost :math:`x^\top H x + 2 q^\top x` subject to
     :math:`G x \le h`: the largest of its minima over each half-space
     :math:`g_k^\top x \le h_k` alone, :math:`g_0 + (g_k^\top x_0 - h_k)^2 /
-    g_k^\top H^{-1} g_k` for a row that the unconstrained minimiser :math:`x_0` violates."""
-    x0 = -H_inv @ q
-    g0 = float(q @ x0)
-    gaps = G @ x0 - h
-    violated = gaps > 0.0
-    if not violated.any():
-        return g0
-    Gv = G[violated]
-    curvature = ((Gv @ H_inv) * Gv).sum(axis=1)
-    if (curvature <= 0.0).any():
-        return math.inf
-    return g0 + float((gaps[violated] ** 2 / curvature).max())
+    g_k^\top H^{-1} g_k` for a row that the unconstrained minimiser :math:`x_0` violates.
+    Compiled: in numpy its dozen small calls cost as much as the QP's own set-up."""
+    m = len(q)
+    H_inv = np.linalg.inv(H)
+    x0 = np.empty(m)
+    for i in range(m):
+        s = 0.0
+        for j in range(m):
+            s += H_inv[i, j] * q[j]
+        x0[i] = -s
+    g0 = 0.0
+    for i in range(m):
+        g0 += q[i] * x0[i]
+    best = -math.inf
+    for k in range(G.shape[0]):
+        gap = 0.0
+        for i in range(m):
+            gap += G[k, i] * x0[i]
+        gap -= h[k]
+        if gap <= 0.0:
+            continue
+        curvature = 0.0
+        for j in range(m):
+            row = 0.0
+            for i in range(m):
+                row += G[k, i] * H_inv[i, j]
+            curvature += row * G[k, j]
+        if curvature <= 0.0:
+            return math.inf
+        best = max(best, gap * gap / curvature)
+    return g0 if best == -math.inf else g0 + best
+
+
+@njit(cache=True)
+def _fill_safe_zone(a, B, sigma, lo, hi, scale, columns, h):
+    """Eq. 18 under ``sigma`` into the first 12 columns of ``columns`` (``G.T``) and of ``h``:
+    the rows of :func:`~stewart_apc.preload.safe_zone_rows`."""
+    for i in range(6):
+        sa = sigma * a[i]
+        h[i] = (sa - lo) / scale
+        h[6 + i] = (hi - sa) / scale
+        for j in range(B.shape[1]):
+            columns[j, i] = B[i, j] * -sigma
+            columns[j, 6 + i] = B[i, j] * sigma

@@ -159,16 +159,16 @@ class PreloadProblem:
         violation = 0.0
         if status is Status.INFEASIBLE:
             violation = max(0.0, -margin, redundant_violation(preload, self))
-        return PreloadSolution(
-            preload=preload,
-            leg_forces=forces,
-            status=status,
-            margin=margin,
-            cost=math.sqrt(float(forces @ forces + preload @ preload)),
-            solve_time_s=time.perf_counter() - started,
-            violation_N=violation,
-            strategy=strategy,
-            extras=extras or {},
+        return PreloadSolution.of(
+            preload,
+            forces,
+            status,
+            margin,
+            math.sqrt(float(forces @ forces + preload @ preload)),
+            time.perf_counter() - started,
+            violation,
+            strategy,
+            extras or {},
         )
 
 
@@ -191,6 +191,36 @@ class PreloadSolution:
     violation_N: float
     strategy: str
     extras: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def of(
+        cls,
+        preload: np.ndarray,
+        leg_forces: np.ndarray,
+        status: Status,
+        margin: float,
+        cost: float,
+        solve_time_s: float,
+        violation_N: float,
+        strategy: str,
+        extras: dict[str, Any] | None = None,
+    ) -> PreloadSolution:
+        """The solution with these fields, as ``PreloadSolution(...)`` builds it, set in one
+        update of the instance dictionary: the frozen ``__init__`` pays an
+        ``object.__setattr__`` per field, half a strategy's solve time on the microsecond path."""
+        solution = object.__new__(cls)
+        solution.__dict__.update(
+            preload=preload,
+            leg_forces=leg_forces,
+            status=status,
+            margin=margin,
+            cost=cost,
+            solve_time_s=solve_time_s,
+            violation_N=violation_N,
+            strategy=strategy,
+            extras={} if extras is None else extras,
+        )
+        return solution
 
     @property
     def found(self) -> bool:

@@ -131,6 +131,8 @@ def simulate_optimisation(
     status = np.empty(n, dtype=object)
     margin = np.empty(n)
     solve_us = np.empty(n)
+    # One untimed solve first: loading compiled kernels is start-up, not a tick's cost.
+    solve_preload(strategy, seen.a[0], seen.B[0], platform.limits, None, "auto")
     previous = None
     sign = "auto"
     for k in range(n):

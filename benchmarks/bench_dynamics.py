@@ -30,12 +30,12 @@ import timeit
 import numpy as np
 import pinocchio as pin
 
-from stewart_apc.description import load_platform
 from stewart_apc.dynamics import PaperModel, RigidModel, StaticModel
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.multibody import chain_state, load_multibody
-from stewart_apc.pose import rotation_matrix
-from stewart_apc.urdf import write_urdf
+from stewart_apc.model.description import load_platform
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.multibody import chain_state, load_multibody
+from stewart_apc.model.pose import rotation_matrix
+from stewart_apc.model.urdf import write_urdf
 
 BATCH = 10_000
 BASELINE_BATCH = 300

@@ -37,8 +37,9 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from stewart_apc.description import load_platform
-from stewart_apc.preload import load_strategy
+from stewart_apc.model.description import load_platform
+from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES
+from stewart_apc.preload.problem import load_strategy
 from stewart_apc.sim.ballscrew import BallscrewParams, ServoGains
 from stewart_apc.sim.calibration import calibrated_settings, calibration_path
 from stewart_apc.sim.experiment import (
@@ -49,7 +50,6 @@ from stewart_apc.sim.experiment import (
     simulate_experiment,
 )
 from stewart_apc.sim.optimisation import simulate_optimisation
-from stewart_apc.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES
 
 BASELINE_SPAN = 1.0
 BASELINE_STEP = 1e-4

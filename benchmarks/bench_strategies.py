@@ -22,10 +22,10 @@ import time
 import numpy as np
 from scipy.optimize import minimize
 
-from stewart_apc.description import load_platform
 from stewart_apc.dynamics.rigid import RigidModel
 from stewart_apc.dynamics.static import StaticModel
-from stewart_apc.preload import PreloadProblem, available_strategies, load_strategy
+from stewart_apc.model.description import load_platform
+from stewart_apc.preload.problem import PreloadProblem, available_strategies, load_strategy
 
 FIRST_PARTY = ("interval", "incremental", "qp", "lp")
 

@@ -19,8 +19,8 @@ import sys
 import tomllib
 from pathlib import Path
 
+from stewart_apc.model.trajectories import EXPERIMENT_CASES
 from stewart_apc.runtime.soak import busy_neighbours, soak
-from stewart_apc.trajectories import EXPERIMENT_CASES
 
 ROOT = Path(__file__).resolve().parents[1]
 

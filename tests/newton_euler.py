@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stewart_apc.description import LegInertia, Platform
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.leg_frames import universal_joint_angles, universal_joint_frames
-from stewart_apc.pose import rotation_matrix
+from stewart_apc.model.description import LegInertia, Platform
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.leg_frames import universal_joint_angles, universal_joint_frames
+from stewart_apc.model.pose import rotation_matrix
 
 
 @dataclass(frozen=True)

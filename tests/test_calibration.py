@@ -8,8 +8,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from stewart_apc.description import load_platform
 from stewart_apc.errors import InputError
+from stewart_apc.model.description import load_platform
+from stewart_apc.model.trajectories import EXPERIMENT_CASES
 from stewart_apc.sim.calibration import (
     CASES,
     PARAMETERS,
@@ -27,7 +28,6 @@ from stewart_apc.sim.calibration import (
 )
 from stewart_apc.sim.experiment import TABLE_7, ExperimentSettings
 from stewart_apc.sim.table7_figures import comparison_chart, tornado_chart
-from stewart_apc.trajectories import EXPERIMENT_CASES
 
 # The runs are chaotic in their last digits: the same file on another machine (another
 # libm, another SIMD width under fastmath) may move each RMS error by a few parts in a

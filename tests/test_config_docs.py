@@ -16,8 +16,8 @@ from stewart_apc.config import (
     Section,
     reference_tables,
 )
-from stewart_apc.description import PlatformFile, platform_from_dict
-from stewart_apc.kinematics import check_workspace
+from stewart_apc.model.description import PlatformFile, platform_from_dict
+from stewart_apc.model.kinematics import check_workspace
 
 
 @pytest.mark.parametrize("name", DOCS)

@@ -7,18 +7,18 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from stewart_apc.control_tick import (
+from stewart_apc.control.control_tick import (
     ControlTick,
     Desired,
     Measurement,
     WrenchLowPass,
     condition_preload,
 )
-from stewart_apc.description import load_platform
+from stewart_apc.control.redundant_leg import RIG_TABLE_5
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
-from stewart_apc.preload import PreloadProblem, Status, load_strategy
-from stewart_apc.redundant_leg import RIG_TABLE_5
+from stewart_apc.model.description import load_platform
+from stewart_apc.preload.problem import PreloadProblem, Status, load_strategy
 from stewart_apc.sim.force_tracking import leg_parameters
 
 TICK = 0.01

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from stewart_apc.config import MAX_TOML_BYTES
-from stewart_apc.description import (
+from stewart_apc.errors import InputError
+from stewart_apc.model.description import (
     URDF_DIR,
     available_presets,
     load_platform,
     platform_from_dict,
     platform_toml,
 )
-from stewart_apc.errors import InputError
 
 
 @pytest.fixture

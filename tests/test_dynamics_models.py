@@ -5,8 +5,8 @@ import pytest
 
 from stewart_apc.dynamics.paper import PaperModel
 from stewart_apc.dynamics.static import StaticModel
-from stewart_apc.kinematics import leg_geometry, leg_motion
-from stewart_apc.pose import rotation_angles, rotation_matrix
+from stewart_apc.model.kinematics import leg_geometry, leg_motion
+from stewart_apc.model.pose import rotation_angles, rotation_matrix
 
 SCALE = np.array([0.03, 0.03, 0.03, 0.1, 0.1, 0.1])
 

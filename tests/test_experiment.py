@@ -12,13 +12,14 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from stewart_apc.cli import main
-from stewart_apc.description import load_platform
 from stewart_apc.dynamics.rigid import platform_force
-from stewart_apc.environment import StiffEnvironment
 from stewart_apc.errors import InputError
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.multibody import chain_state
-from stewart_apc.pose import rotation_angles, rotation_matrix
+from stewart_apc.model.description import load_platform
+from stewart_apc.model.environment import StiffEnvironment
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.multibody import chain_state
+from stewart_apc.model.pose import rotation_angles, rotation_matrix
+from stewart_apc.model.trajectories import EXPERIMENT_CASES, LoadCase, platform_trajectory
 from stewart_apc.sim.ballscrew import (
     DX,
     STATE_SIZE,
@@ -36,7 +37,6 @@ from stewart_apc.sim.experiment import (
     plant_platform,
     simulate_experiment,
 )
-from stewart_apc.trajectories import EXPERIMENT_CASES, LoadCase, platform_trajectory
 
 # Shear x at 50 times the paper's speed: 3 s of protocol, three haversine cycles.
 FAST_SHEAR_X = EXPERIMENT_CASES["shear-x"].scaled(0.02)

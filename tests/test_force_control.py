@@ -6,15 +6,15 @@ import pytest
 from scipy import signal
 from scipy.optimize import brentq
 
-from stewart_apc.errors import InputError
-from stewart_apc.force_control import (
+from stewart_apc.control.force_control import (
     ForceController,
     PositionPid,
     RedundantLegLoop,
     closed_loop_matrices,
     loop_poles,
 )
-from stewart_apc.redundant_leg import TABLE_5, TABLE_6, RedundantLegPlant
+from stewart_apc.control.redundant_leg import TABLE_5, TABLE_6, RedundantLegPlant
+from stewart_apc.errors import InputError
 
 TICK = 0.01
 SHEAR = 2.0 * math.pi * 0.1

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from stewart_apc.cli import main
-from stewart_apc.preload import load_strategy
+from stewart_apc.model.trajectories import OPTIMISATION_CASES
+from stewart_apc.preload.problem import load_strategy
 from stewart_apc.sim.force_tracking import leg_parameters, simulate_force_tracking
-from stewart_apc.trajectories import OPTIMISATION_CASES
 
 
 @pytest.fixture(scope="module")

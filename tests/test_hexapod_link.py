@@ -53,7 +53,7 @@ from stewart_apc.drivers import (
     load_driver,
 )
 from stewart_apc.errors import InputError
-from stewart_apc.kinematics import leg_geometry
+from stewart_apc.model.kinematics import leg_geometry
 
 WAIT = 10.0  # s; generous bound for anything awaited on a loaded machine
 KEY = bytes(range(32))

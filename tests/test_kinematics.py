@@ -4,14 +4,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from stewart_apc.errors import ConvergenceError, InputError, WorkspaceError
-from stewart_apc.kinematics import (
+from stewart_apc.model.kinematics import (
     check_workspace,
     forward_kinematics,
     leg_geometry,
     leg_motion,
     wrench_at_origin,
 )
-from stewart_apc.pose import euler_rate_matrix, rotation_angles, rotation_matrix
+from stewart_apc.model.pose import euler_rate_matrix, rotation_angles, rotation_matrix
 
 SCALE = np.array([0.03, 0.03, 0.03, 0.1, 0.1, 0.1])
 

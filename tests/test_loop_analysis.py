@@ -15,20 +15,20 @@ import pytest
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
-from stewart_apc.control_tick import ControlTick, Desired, Measurement
-from stewart_apc.description import load_platform
-from stewart_apc.dynamics import make_model
-from stewart_apc.errors import InputError
-from stewart_apc.force_control import ForceController
-from stewart_apc.loop_analysis import (
+from stewart_apc.control.control_tick import ControlTick, Desired, Measurement
+from stewart_apc.control.force_control import ForceController
+from stewart_apc.control.loop_analysis import (
     DRIVE_LAG,
     LoopMargins,
     loop_margins,
     loop_model,
     runtime_loop_margins,
 )
-from stewart_apc.preload import load_strategy
-from stewart_apc.redundant_leg import RIG_TABLE_5, TABLE_5, TABLE_6
+from stewart_apc.control.redundant_leg import RIG_TABLE_5, TABLE_5, TABLE_6
+from stewart_apc.dynamics import make_model
+from stewart_apc.errors import InputError
+from stewart_apc.model.description import load_platform
+from stewart_apc.preload.problem import load_strategy
 from stewart_apc.runtime.simulated_rig import RedundantLegActuator
 from stewart_apc.sim.force_tracking import leg_parameters
 

@@ -3,7 +3,7 @@
 import pytest
 
 from stewart_apc.dynamics.differences import model_differences
-from stewart_apc.trajectories import OPTIMISATION_CASES
+from stewart_apc.model.trajectories import OPTIMISATION_CASES
 
 CASES = ["shear-x", "bending-x", "torsion-z"]
 

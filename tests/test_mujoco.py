@@ -20,11 +20,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from stewart_apc.description import URDF_DIR, load_platform
 from stewart_apc.dynamics import make_model
-from stewart_apc.mjcf import BALLAST
-from stewart_apc.pose import rotation_matrix
-from stewart_apc.trajectories import LoadCase, platform_trajectory
+from stewart_apc.model.description import URDF_DIR, load_platform
+from stewart_apc.model.mjcf import BALLAST
+from stewart_apc.model.pose import rotation_matrix
+from stewart_apc.model.trajectories import LoadCase, platform_trajectory
 
 PRESETS = ["paper-upper", "paper-inner"]
 RTOL = 1e-9

@@ -9,10 +9,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from stewart_apc.description import LegInertia, Platform, load_platform
-from stewart_apc.kinematics import leg_geometry, platform_wrench_map
-from stewart_apc.leg_frames import universal_joint_angles, universal_joint_frames
-from stewart_apc.pose import rotation_matrix
+from stewart_apc.model.description import LegInertia, Platform, load_platform
+from stewart_apc.model.kinematics import leg_geometry, platform_wrench_map
+from stewart_apc.model.leg_frames import universal_joint_angles, universal_joint_frames
+from stewart_apc.model.pose import rotation_matrix
 from tests.newton_euler import (
     joint_frames,
     leg_body_motion,

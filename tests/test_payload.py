@@ -8,8 +8,8 @@ import pytest
 
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.payload import mount_payload
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.payload import mount_payload
 
 ROBOTS = distribution("example-robot-data").locate_file(
     "cmeel.prefix/share/example-robot-data/robots"

@@ -19,9 +19,9 @@ from stewart_apc.cli.platform import (
     TRAVEL_MM,
     platform_report,
 )
-from stewart_apc.description import URDF_DIR, load_platform, platform_toml
 from stewart_apc.errors import InputError
-from stewart_apc.kinematics import check_workspace, leg_geometry
+from stewart_apc.model.description import URDF_DIR, load_platform, platform_toml
+from stewart_apc.model.kinematics import check_workspace, leg_geometry
 
 NEW = ["platform", "new", *shlex.split(PAPER_ARGS)]
 
@@ -123,7 +123,7 @@ def test_the_defaults_are_the_paper_presets(inner, upper):
 
 
 def test_registering_the_command_imports_nothing_heavy():
-    from stewart_apc import efficiency
+    from stewart_apc.preload import efficiency
 
     assert LOW_EFFICIENCY == efficiency.LOW_EFFICIENCY
     code = (

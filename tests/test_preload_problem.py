@@ -5,10 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from stewart_apc.affine import AffineForces
+from stewart_apc.dynamics.affine import AffineForces
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.errors import InputError
-from stewart_apc.preload import (
+from stewart_apc.preload.problem import (
     PreloadProblem,
     Status,
     available_strategies,

@@ -7,8 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from stewart_apc.errors import InputError
-from stewart_apc.redundant_leg import (
+from stewart_apc.control.redundant_leg import (
     STANDARD_GRAVITY,
     TABLE_5,
     TABLE_6,
@@ -16,6 +15,7 @@ from stewart_apc.redundant_leg import (
     redundant_leg_derivative,
     redundant_leg_preload,
 )
+from stewart_apc.errors import InputError
 
 LOSSLESS = replace(
     TABLE_5, motor_damping=0.0, piston_damping=0.0, msd_damping=0.0, gravity_along_leg=0.0

@@ -9,13 +9,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from stewart_apc.description import load_platform
 from stewart_apc.dynamics import MODELS, make_model
 from stewart_apc.dynamics.rigid import RigidModel
 from stewart_apc.errors import InputError
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.multibody import chain_state
-from stewart_apc.pose import rotation_matrix
+from stewart_apc.model.description import load_platform
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.multibody import chain_state
+from stewart_apc.model.pose import rotation_matrix
 
 PRESETS = ["paper-upper", "paper-inner"]
 MODELS_BY_NAME = {name: RigidModel(load_platform(name)) for name in PRESETS}

@@ -3,7 +3,7 @@
 import numpy as np
 
 from stewart_apc.dynamics.static import StaticModel
-from stewart_apc.pose import rotation_matrix
+from stewart_apc.model.pose import rotation_matrix
 
 SCALE = np.array([0.03, 0.03, 0.03, 0.1, 0.1, 0.1])
 

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import pytest
 
-from stewart_apc.preload import PreloadProblem, Status, available_strategies, load_strategy
+from stewart_apc.preload.problem import PreloadProblem, Status, available_strategies, load_strategy
 
 DIST = "apc-fixed-preload"
 
@@ -42,7 +42,7 @@ import time
 import numpy as np
 
 from stewart_apc.errors import InputError
-from stewart_apc.preload import Status, Strategy
+from stewart_apc.preload.problem import Status, Strategy
 
 
 class FixedPreload(Strategy):

@@ -16,9 +16,9 @@ import umsgpack
 from meshcat.commands import SetAnimation, SetProperty
 
 from stewart_apc.cli import main
-from stewart_apc.description import load_platform
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
+from stewart_apc.model.description import load_platform
 from stewart_apc.viewer import (
     ViewerServer,
     Zone,

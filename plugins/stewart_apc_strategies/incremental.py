@@ -25,7 +25,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from stewart_apc.preload import PreloadProblem, PreloadSolution, Status, Strategy, safe_margin
+from stewart_apc.preload.problem import (
+    PreloadProblem,
+    PreloadSolution,
+    Status,
+    Strategy,
+    safe_margin,
+)
 from stewart_apc_strategies.interval import (
     Interval,
     fast_solution,

@@ -24,7 +24,7 @@ import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
-from stewart_apc.preload import (
+from stewart_apc.preload.problem import (
     PreloadProblem,
     PreloadSolution,
     Status,

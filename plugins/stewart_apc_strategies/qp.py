@@ -35,7 +35,7 @@ from numba import njit
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
-from stewart_apc.preload import (
+from stewart_apc.preload.problem import (
     PreloadProblem,
     PreloadSolution,
     Status,
@@ -277,7 +277,7 @@ def _fill_safe_zone(
     h: FloatArray,
 ) -> None:
     """Eq. 18 under ``sigma`` into the first 12 columns of ``columns`` (``G.T``) and of ``h``:
-    the rows of :func:`~stewart_apc.preload.safe_zone_rows`."""
+    the rows of :func:`~stewart_apc.preload.problem.safe_zone_rows`."""
     for i in range(6):
         sa = sigma * a[i]
         h[i] = (sa - lo) / scale

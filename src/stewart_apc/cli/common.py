@@ -21,15 +21,15 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 import numpy as np
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform, available_presets, load_platform
 from stewart_apc.errors import InputError
+from stewart_apc.model.description import Platform, available_presets, load_platform
 
 if TYPE_CHECKING:  # rich is imported when a command prints, not when its parser is built
     from rich.console import Console
 
 Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 
-# The names of stewart_apc.dynamics.MODELS and stewart_apc.preload.SIGN_PATTERNS, which
+# The names of stewart_apc.dynamics.MODELS and stewart_apc.preload.problem.SIGN_PATTERNS, which
 # import Pinocchio and SciPy; tests/test_cli_smoke.py checks that they agree.
 MODEL_NAMES = ("static", "paper", "rigid")
 SIGN_PATTERNS = ("auto", "compression", "tension")
@@ -158,7 +158,7 @@ def check_parquet(path: Path, option: str) -> None:
 def check_figure(text: str, option: str = "--plot") -> Path:
     """A figure path matplotlib can write (loads matplotlib: only when a figure is asked
     for)."""
-    from stewart_apc.plots import FIGURE_SUFFIXES
+    from stewart_apc.sim.plots import FIGURE_SUFFIXES
 
     return output_path(text, option, FIGURE_SUFFIXES)
 

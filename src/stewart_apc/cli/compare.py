@@ -18,7 +18,7 @@ from stewart_apc.cli.common import (
 )
 from stewart_apc.cli.progress import progress_bar
 from stewart_apc.errors import InputError
-from stewart_apc.trajectories import OPTIMISATION_CASES
+from stewart_apc.model.trajectories import OPTIMISATION_CASES
 
 
 def register(sub: Subparsers) -> None:
@@ -47,7 +47,7 @@ def register(sub: Subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
-    from stewart_apc.preload import available_strategies
+    from stewart_apc.preload.problem import available_strategies
     from stewart_apc.sim.comparison import compare_strategies, rows_as_dicts
 
     platform = platform_from_args(args)

@@ -11,10 +11,10 @@ from stewart_apc.cli.common import Subparsers
 from stewart_apc.cli.common import console as make_console
 from stewart_apc.cli.efficiency import table3
 from stewart_apc.cli.simulate import summary_table, table7, table7_rows
-from stewart_apc.description import Platform, load_platform
-from stewart_apc.efficiency import AXES, full_range_sweep
 from stewart_apc.errors import InputError
-from stewart_apc.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES
+from stewart_apc.model.description import Platform, load_platform
+from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES
+from stewart_apc.preload.efficiency import AXES, full_range_sweep
 
 if TYPE_CHECKING:  # rich is imported when the demo prints
     from rich.console import Console
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
 
 def efficiency(console: Console, platforms: list[Platform], out: Path) -> None:
     """Section 4.1: Table 3 for both variants, Fig. 9."""
-    from stewart_apc.plots import plot_efficiency
+    from stewart_apc.sim.plots import plot_efficiency
 
     for platform in platforms:
         console.print(table3(platform.name, [full_range_sweep(platform, a) for a in AXES]))
@@ -60,10 +60,10 @@ def efficiency(console: Console, platforms: list[Platform], out: Path) -> None:
 
 def optimisation(console: Console, platform: Platform, out: Path) -> None:
     """Sections 4.2 and 4.3: the x-shear case (Fig. 10) and its force tracking (Fig. 12)."""
-    from stewart_apc.plots import plot_force_tracking, plot_optimisation
-    from stewart_apc.preload import load_strategy
+    from stewart_apc.preload.problem import load_strategy
     from stewart_apc.sim.force_tracking import simulate_force_tracking
     from stewart_apc.sim.optimisation import simulate_optimisation
+    from stewart_apc.sim.plots import plot_force_tracking, plot_optimisation
 
     case = OPTIMISATION_CASES["shear-x"]
     strategy = load_strategy("incremental")
@@ -93,8 +93,8 @@ def optimisation(console: Console, platform: Platform, out: Path) -> None:
 def experiment(console: Console, platform: Platform, out: Path) -> None:
     """Section 5: x shear, dead mass against APC (Table 7's row, Fig. 16), ten times the
     paper's speed; then without the dead mass, where leg 3's load crosses zero."""
-    from stewart_apc.plots import plot_experiment
     from stewart_apc.sim.experiment import ExperimentSettings, simulate_experiment
+    from stewart_apc.sim.plots import plot_experiment
 
     case = EXPERIMENT_CASES["shear-x"].scaled(0.1)
     for dead_mass, name in ((180.0, "fig16.png"), (0.0, "fig16-no-dead-mass.png")):

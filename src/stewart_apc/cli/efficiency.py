@@ -16,8 +16,8 @@ from stewart_apc.cli.common import (
     platform_from_args,
     print_json,
 )
-from stewart_apc.efficiency import AXES, EfficiencySweep, full_range_sweep, sweep
 from stewart_apc.errors import InputError
+from stewart_apc.preload.efficiency import AXES, EfficiencySweep, full_range_sweep, sweep
 
 if TYPE_CHECKING:  # rich is imported when a table is drawn
     from rich.table import Table
@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
         else sweep(platform, args.axis, args.start, args.stop, args.step)
     )
     if args.plot:
-        from stewart_apc.plots import plot_efficiency
+        from stewart_apc.sim.plots import plot_efficiency
 
         plot_efficiency([s], args.plot)
     if args.json:

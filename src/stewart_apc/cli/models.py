@@ -14,7 +14,7 @@ from stewart_apc.cli.common import (
     print_json,
 )
 from stewart_apc.errors import InputError
-from stewart_apc.trajectories import OPTIMISATION_CASES
+from stewart_apc.model.trajectories import OPTIMISATION_CASES
 
 # 3 mm at 100 Hz is 120 g: beyond it the load cases describe no machine
 HIGHEST_FREQUENCY = 100.0

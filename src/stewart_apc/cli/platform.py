@@ -23,7 +23,8 @@ from stewart_apc.arrays import FloatArray
 from stewart_apc.cli import example_epilog
 from stewart_apc.cli.common import Subparsers, console, parse_vector, print_json
 from stewart_apc.config import reference_tables
-from stewart_apc.description import (
+from stewart_apc.errors import InputError
+from stewart_apc.model.description import (
     Platform,
     PlatformFile,
     available_presets,
@@ -31,9 +32,8 @@ from stewart_apc.description import (
     platform_from_dict,
     platform_toml,
 )
-from stewart_apc.errors import InputError
-from stewart_apc.kinematics import leg_geometry, workspace_violations
-from stewart_apc.pose import MM
+from stewart_apc.model.kinematics import leg_geometry, workspace_violations
+from stewart_apc.model.pose import MM
 
 DOCS_DIR = Path(__file__).resolve().parents[3] / "docs"
 DOCS = ("platform-toml.md", "rig-toml.md")
@@ -48,7 +48,7 @@ REDUNDANT_LENGTH_MM = 945.9
 TRAVEL_MM = 85.0
 REDUNDANT_TRAVEL_MM = 150.0
 STEPS = {"mm": 1.0, "deg": 0.25}  # sweep resolution of the workspace summary
-# stewart_apc.efficiency.LOW_EFFICIENCY, which imports SciPy; a test checks they agree
+# stewart_apc.preload.efficiency.LOW_EFFICIENCY, which imports SciPy; a test checks they agree
 LOW_EFFICIENCY = 0.05
 PAPER_ARGS = (
     "--base-radius 370 --platform-radius 211.5 "
@@ -329,7 +329,7 @@ def run_check(args: argparse.Namespace) -> int:
 def platform_report(platform: Platform) -> dict[str, Any]:
     """Whether ``platform`` is usable: its home pose, its preload at home and its reach
     along each axis, in edge units, with the problems found."""
-    from stewart_apc.efficiency import AXES, preload_ratios
+    from stewart_apc.preload.efficiency import AXES, preload_ratios
 
     home = leg_geometry(platform, platform.home)
     strokes = platform.strokes()
@@ -397,7 +397,7 @@ def platform_report(platform: Platform) -> dict[str, Any]:
 
 
 def _axis_summary(platform: Platform, axis: str) -> dict[str, Any]:
-    from stewart_apc.efficiency import axis_poses, full_range_sweep
+    from stewart_apc.preload.efficiency import axis_poses, full_range_sweep
 
     unit = "mm" if axis.startswith("t") else "deg"
     step = STEPS[unit]

@@ -28,12 +28,12 @@ from stewart_apc.cli.common import (
 )
 from stewart_apc.cli.progress import progress_bar
 from stewart_apc.errors import InputError
-from stewart_apc.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES, case_named
+from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES, case_named
 
 if TYPE_CHECKING:  # loaded when the command runs
     from rich.table import Table
 
-    from stewart_apc.preload import Strategy
+    from stewart_apc.preload.problem import Strategy
     from stewart_apc.timeseries import Columns
 
 SIMULATIONS = ["optimisation", "force-control", "experiment", "rig"]
@@ -102,7 +102,7 @@ def write_series(columns: Columns, path: Path) -> None:
 
 
 def strategy_from_args(args: argparse.Namespace) -> Strategy:
-    from stewart_apc.preload import load_strategy
+    from stewart_apc.preload.problem import load_strategy
 
     return load_strategy(args.strategy, **parse_options(args.strategy_option))
 
@@ -213,7 +213,7 @@ def run_optimisation(args: argparse.Namespace) -> int:
     if args.out:
         write_series(run.columns(), Path(args.out))
     if args.plot:
-        from stewart_apc.plots import plot_optimisation
+        from stewart_apc.sim.plots import plot_optimisation
 
         plot_optimisation(run, args.plot, platform.limits.threshold + platform.limits.margin)
     summary = run.summary()
@@ -273,7 +273,7 @@ def run_force_control(args: argparse.Namespace) -> int:
     optimisation = simulate_optimisation(platform, case, strategy)
     run = simulate_force_tracking(platform, case, strategy, optimisation=optimisation)
     if args.plot:
-        from stewart_apc.plots import plot_force_tracking
+        from stewart_apc.sim.plots import plot_force_tracking
 
         plot_force_tracking(run, args.plot)
     summary = run.summary()
@@ -357,7 +357,7 @@ def run_experiment(args: argparse.Namespace) -> int:
             tag += f"-{run.preload_method}" if len(methods) > 1 else ""
             write_series(run.columns(), out.with_name(f"{out.stem}{tag}{out.suffix}"))
     if args.plot:
-        from stewart_apc.plots import plot_experiment
+        from stewart_apc.sim.plots import plot_experiment
 
         plot = Path(args.plot)
         for name in names:

@@ -20,13 +20,13 @@ from stewart_apc.cli.common import (
     platform_from_args,
     print_json,
 )
-from stewart_apc.kinematics import check_workspace
-from stewart_apc.pose import pose_from_edge, pose_to_edge
+from stewart_apc.model.kinematics import check_workspace
+from stewart_apc.model.pose import pose_from_edge, pose_to_edge
 
 if TYPE_CHECKING:  # loaded when the command runs
     from rich.table import Table
 
-    from stewart_apc.preload import PreloadProblem, PreloadSolution
+    from stewart_apc.preload.problem import PreloadProblem, PreloadSolution
 
 
 def register(sub: Subparsers) -> None:
@@ -76,7 +76,7 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from stewart_apc.dynamics import make_model
-    from stewart_apc.preload import PreloadProblem, load_strategy
+    from stewart_apc.preload.problem import PreloadProblem, load_strategy
 
     platform = platform_from_args(args)
     pose = (

@@ -3,7 +3,7 @@
 Listing them imports none of them: a strategy module pulls in its solver (numba, HiGHS,
 qpsolvers), and the list needs only each class's ``summary``, read from the module's
 source when it is a literal there. A strategy whose summary is not (inherited, computed)
-is loaded and asked, through :func:`stewart_apc.preload.describe_strategies`.
+is loaded and asked, through :func:`stewart_apc.preload.problem.describe_strategies`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from importlib.metadata import EntryPoint, entry_points
 from stewart_apc.cli import example_epilog
 from stewart_apc.cli.common import Subparsers, console, print_json
 
-# stewart_apc.preload.ENTRY_POINT_GROUP, which imports SciPy; a test checks they agree
+# stewart_apc.preload.problem.ENTRY_POINT_GROUP, which imports SciPy; a test checks they agree
 GROUP = "stewart_apc.strategies"
 
 
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def installed_strategies() -> list[Listed]:
-    """What :func:`stewart_apc.preload.describe_strategies` returns, in the same order,
+    """What :func:`stewart_apc.preload.problem.describe_strategies` returns, in the same order,
     without importing a strategy whose summary its source states."""
     eps: dict[str, list[EntryPoint]] = {}
     for ep in entry_points(group=GROUP):
@@ -127,6 +127,6 @@ def literal_summary(ep: EntryPoint) -> str | None:
 
 
 def _described() -> list[Listed]:
-    from stewart_apc.preload import describe_strategies
+    from stewart_apc.preload.problem import describe_strategies
 
     return [Listed(s.name, s.summary, s.distribution, s.target) for s in describe_strategies()]

@@ -23,10 +23,10 @@ from stewart_apc.cli.common import (
     platform_from_args,
 )
 from stewart_apc.errors import InputError
-from stewart_apc.pose import pose_from_edge
+from stewart_apc.model.pose import pose_from_edge
 
 if TYPE_CHECKING:
-    from stewart_apc.description import Platform
+    from stewart_apc.model.description import Platform
 
 
 def register(sub: Subparsers) -> None:

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from stewart_apc.description import Platform
 from stewart_apc.dynamics.model import DynamicsModel
 from stewart_apc.dynamics.paper import PaperModel
 from stewart_apc.dynamics.rigid import RigidModel
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.errors import InputError
+from stewart_apc.model.description import Platform
 
 __all__ = ["MODELS", "DynamicsModel", "PaperModel", "RigidModel", "StaticModel", "make_model"]
 

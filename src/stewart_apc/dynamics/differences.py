@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stewart_apc.description import Platform
 from stewart_apc.dynamics import MODELS, make_model
-from stewart_apc.trajectories import LoadCase, platform_trajectory
+from stewart_apc.model.description import Platform
+from stewart_apc.model.trajectories import LoadCase, platform_trajectory
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
 
-from stewart_apc.affine import AffineForces
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform
+from stewart_apc.dynamics.affine import AffineForces
+from stewart_apc.model.description import Platform
 
 
 @runtime_checkable

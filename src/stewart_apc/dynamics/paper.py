@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from stewart_apc.affine import AffineForces, affine_from_platform_wrench
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform
-from stewart_apc.kinematics import as_batch_of, leg_geometry, leg_motion, wrench_at_origin
-from stewart_apc.pose import cross, dot
+from stewart_apc.dynamics.affine import AffineForces, affine_from_platform_wrench
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import as_batch_of, leg_geometry, leg_motion, wrench_at_origin
+from stewart_apc.model.pose import cross, dot
 
 
 class PaperModel:

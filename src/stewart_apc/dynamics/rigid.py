@@ -1,13 +1,13 @@
 r"""Exact closed-chain inverse dynamics of the 6+m-leg multibody, through Pinocchio.
 
-The tree of :mod:`stewart_apc.urdf` (free-flyer platform, each leg a universal joint, a
+The tree of :mod:`stewart_apc.model.urdf` (free-flyer platform, each leg a universal joint, a
 cylinder, a prismatic actuator and a piston) obeys
 
 .. math:: \tau_{\mathrm{rnea}}(q, \dot q, \ddot q) = S^T u + J_c^T \lambda + J_e^T w
 
 with the actuator forces :math:`u` on the prismatic joints, the 3(6+m) spherical-joint
 forces :math:`\lambda` and the external wrench :math:`w`. The loop-closing velocities are
-:math:`\dot q = G\,(v, \omega)` (:func:`stewart_apc.multibody.chain_state`), and
+:math:`\dot q = G\,(v, \omega)` (:func:`stewart_apc.model.multibody.chain_state`), and
 :math:`J_c G = 0`, so projecting with :math:`G^T` removes every constraint force:
 
 .. math:: G^T \tau_{\mathrm{rnea}} - X w = (S G)^T u = J^T u ,
@@ -23,14 +23,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from stewart_apc.affine import AffineForces
 from stewart_apc.arrays import FloatArray, IntArray
-from stewart_apc.description import Platform
+from stewart_apc.dynamics.affine import AffineForces
+from stewart_apc.dynamics.kernels import platform_wrench, rigid_affine
 from stewart_apc.errors import InputError
-from stewart_apc.kernels import platform_wrench, rigid_affine
-from stewart_apc.kinematics import as_batch_of
-from stewart_apc.multibody import ChainState, Multibody, chain_state, load_multibody
-from stewart_apc.urdf import write_urdf
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import as_batch_of
+from stewart_apc.model.multibody import ChainState, Multibody, chain_state, load_multibody
+from stewart_apc.model.urdf import write_urdf
 
 
 class RigidModel:

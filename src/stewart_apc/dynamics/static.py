@@ -18,11 +18,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from stewart_apc.affine import AffineForces
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform
-from stewart_apc.kernels import static_affine
-from stewart_apc.kinematics import as_batch, as_batch_of
+from stewart_apc.dynamics.affine import AffineForces
+from stewart_apc.dynamics.kernels import static_affine
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import as_batch, as_batch_of
 
 
 class StaticModel:

@@ -27,15 +27,22 @@ import numpy as np
 from stewart_apc_drivers.hexapod.values import LegLengthCommand
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.control_tick import ControlTick, Desired, Measurement, TickOutput, solve_preload
+from stewart_apc.control.control_tick import (
+    ControlTick,
+    Desired,
+    Measurement,
+    TickOutput,
+    solve_preload,
+)
 from stewart_apc.drivers import load_driver
 from stewart_apc.drivers.base import Driver
 from stewart_apc.drivers.faults import DriverFault
 from stewart_apc.drivers.values import VelocityCommand
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.preload import Status, load_strategy, redundant_ranges
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.trajectories import platform_trajectory
+from stewart_apc.preload.problem import Status, load_strategy, redundant_ranges
 from stewart_apc.runtime.backlash_guard import (
     BacklashFault,
     BacklashGuard,
@@ -57,10 +64,9 @@ from stewart_apc.runtime.stop import StopRequest, stop_on_signals
 from stewart_apc.runtime.tick_log import TickLog
 from stewart_apc.sim.force_tracking import leg_parameters
 from stewart_apc.timeseries import WRENCH_COLUMNS
-from stewart_apc.trajectories import platform_trajectory
 
 if TYPE_CHECKING:
-    from stewart_apc.loop_analysis import LoopMargins
+    from stewart_apc.control.loop_analysis import LoopMargins
 
 COLUMNS = [
     "tick",
@@ -222,7 +228,7 @@ def check_duration(duration: float) -> float:
 def rig_loop_margins(rig: Rig, delay_scale: float = 1.0) -> LoopMargins:
     """The margins of the rig's redundant-leg loop at ``delay_scale`` times the measured
     delay (docs/loop-analysis.md)."""
-    from stewart_apc.loop_analysis import runtime_loop_margins
+    from stewart_apc.control.loop_analysis import runtime_loop_margins
 
     cycle_hz = float(rig.drivers["redundant_leg"].get("cycle_hz", 100.0))
     return runtime_loop_margins(

@@ -36,13 +36,18 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, StrictBool, StrictInt
 
 from stewart_apc.config import FiniteFloat, PositiveFloat, Section, read_toml, validate
-from stewart_apc.description import Platform, load_platform
+from stewart_apc.control.redundant_leg import RIG_TABLE_5, TABLE_6, RedundantLegParams
 from stewart_apc.drivers.registry import check_settings, driver_class
 from stewart_apc.dynamics import MODELS
 from stewart_apc.errors import InputError
-from stewart_apc.preload import load_strategy
-from stewart_apc.redundant_leg import RIG_TABLE_5, TABLE_6, RedundantLegParams
-from stewart_apc.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES, LoadCase, case_named
+from stewart_apc.model.description import Platform, load_platform
+from stewart_apc.model.trajectories import (
+    EXPERIMENT_CASES,
+    OPTIMISATION_CASES,
+    LoadCase,
+    case_named,
+)
+from stewart_apc.preload.problem import load_strategy
 
 ROLES = ("hexapod", "redundant_leg", "load_cell")
 CASE_SETS = {"optimisation": OPTIMISATION_CASES, "experiment": EXPERIMENT_CASES}

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from stewart_apc.control_tick import ControlTick, Desired, Measurement
+from stewart_apc.control.control_tick import ControlTick, Desired, Measurement
 from stewart_apc.drivers.base import DisableResult, Driver, LifecycleState
 from stewart_apc.drivers.values import VelocityCommand
 from stewart_apc.runtime.driver_cycle import DriverCycle

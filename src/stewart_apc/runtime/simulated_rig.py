@@ -36,10 +36,10 @@ import numpy as np
 from stewart_apc_drivers.hexapod.keyfile import write_key_file
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import load_platform
-from stewart_apc.environment import StiffEnvironment
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.redundant_leg import RedundantLegParams, redundant_leg_preload
+from stewart_apc.control.redundant_leg import RedundantLegParams, redundant_leg_preload
+from stewart_apc.model.description import load_platform
+from stewart_apc.model.environment import StiffEnvironment
+from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.runtime.realtime import request_realtime
 from stewart_apc.runtime.rig import Rig, SimulationTable
 from stewart_apc.sim.force_tracking import leg_parameters

@@ -577,10 +577,10 @@ def reanchor(
     (:math:`t \mathrel{+}= dt`, :math:`R \leftarrow \mathrm{Rot}(d\phi) R`, Rodrigues) and
     zero it, then write what the tick holds at the new anchor: the legs' lengths and
     Jacobian rows (Eq. 4, :math:`[s_i, R b_i \times s_i]`, as
-    :func:`stewart_apc.kinematics.leg_geometry`) into ``lengths`` (6 + m,) and ``J6``
+    :func:`stewart_apc.model.kinematics.leg_geometry`) into ``lengths`` (6 + m,) and ``J6``
     (legs 1-6) with the redundant row in ``held[6:12]``, and the specimen's wrench at
     ``r = R r_e`` (``held[12:18]``, the stiffness in ``held[18:24]``; as
-    :meth:`stewart_apc.environment.StiffEnvironment.wrench`) with the arm ``r``
+    :meth:`stewart_apc.model.environment.StiffEnvironment.wrench`) with the arm ``r``
     (``held[30:33]``). ``home_p`` is the interaction point's home position in O."""
     px, py, pz = s[DX + 3], s[DX + 4], s[DX + 5]
     angle = math.sqrt(px * px + py * py + pz * pz)

@@ -45,15 +45,15 @@ from scipy.stats import qmc
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.config import FiniteFloat, PositiveFloat, Section, read_toml, validate
-from stewart_apc.description import URDF_DIR, Platform, load_platform
 from stewart_apc.errors import InputError
+from stewart_apc.model.description import URDF_DIR, Platform, load_platform
+from stewart_apc.model.trajectories import EXPERIMENT_CASES, LoadCase
 from stewart_apc.sim.experiment import (
     POSE_MEASUREMENTS,
     TABLE_7,
     ExperimentSettings,
     simulate_experiment,
 )
-from stewart_apc.trajectories import EXPERIMENT_CASES, LoadCase
 
 CASES = tuple(EXPERIMENT_CASES)
 UNSTABLE_RESIDUAL = 3.0

@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from stewart_apc.description import Platform
-from stewart_apc.preload import load_strategy
+from stewart_apc.model.description import Platform
+from stewart_apc.model.trajectories import OPTIMISATION_CASES
+from stewart_apc.preload.problem import load_strategy
 from stewart_apc.sim.optimisation import OptimisationRun, simulate_optimisation
-from stewart_apc.trajectories import OPTIMISATION_CASES
 
 
 @dataclass(frozen=True)

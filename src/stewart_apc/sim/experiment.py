@@ -1,15 +1,15 @@
 r"""Section 5: the physical experiment, closed loop (Fig. 16, Table 7).
 
 The platform deforms a stiff polymer specimen through one of the load cases of
-:data:`~stewart_apc.trajectories.EXPERIMENT_CASES` while six ballscrew legs with backlash
+:data:`~stewart_apc.model.trajectories.EXPERIMENT_CASES` while six ballscrew legs with backlash
 track the desired pose under dual-loop PID (:mod:`stewart_apc.sim.ballscrew`, 10 kHz). The
 preload against backlash comes either from a dead mass on the platform (``dmp``) or from the
 redundant leg under active preload control (``apc``): every 100 Hz tick the strategy solves
 Eqs. 16-18 on the latest load-cell sample (200 Hz, noisy) and the redundant leg's force loop
-(Eq. 22 around Eqs. 19-21, :class:`~stewart_apc.force_control.RedundantLegLoop`) tracks it.
+(Eq. 22 around Eqs. 19-21, :class:`~stewart_apc.control.force_control.RedundantLegLoop`) tracks it.
 
 The platform's rigid-body dynamics come from the Pinocchio tree of
-:mod:`stewart_apc.multibody`, projected onto the platform coordinates as
+:mod:`stewart_apc.model.multibody`, projected onto the platform coordinates as
 :mod:`stewart_apc.dynamics.rigid` does: with :math:`\dot q = G V`,
 
 .. math:: M_{red} = G^T M_{tree} G, \qquad h = G^T \tau_{rnea}(q, \dot q, \dot G V),
@@ -42,8 +42,8 @@ Choices the paper leaves open, and why:
 - Limits (Table 6): :func:`experiment_limits` replaces ``f_bt = 80 N``, ``f_sm = 20 N``
   and the redundant range 150-1000 N, one-sided (the shock absorber's linear range:
   compression in the upper space, tension in the inner), in the platform's own
-  :class:`~stewart_apc.description.ActuatorLimits`.
-- Redundant leg: :data:`~stewart_apc.redundant_leg.TABLE_6` with gravity taken along the
+  :class:`~stewart_apc.model.description.ActuatorLimits`.
+- Redundant leg: :data:`~stewart_apc.control.redundant_leg.TABLE_6` with gravity taken along the
   platform's own redundant leg; the preload the force loop feeds back is the shock absorber's
   travel times its stiffness, as on the rig. Its own masses live in Eqs. 19-21, so the tree
   carries a massless redundant leg. Within a tick, the preload on the platform moves
@@ -69,19 +69,21 @@ import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.control_tick import solve_preload
-from stewart_apc.description import ActuatorLimits, Platform
+from stewart_apc.control.control_tick import solve_preload
+from stewart_apc.control.force_control import RedundantLegLoop
+from stewart_apc.control.redundant_leg import TABLE_6, RedundantLegParams
 from stewart_apc.dynamics import make_model
 from stewart_apc.dynamics.rigid import platform_force
-from stewart_apc.efficiency import preload_ratios
-from stewart_apc.environment import StiffEnvironment
 from stewart_apc.errors import InputError
-from stewart_apc.force_control import RedundantLegLoop
-from stewart_apc.kinematics import leg_geometry, leg_motion
-from stewart_apc.multibody import ChainState, Multibody, chain_state, load_multibody
-from stewart_apc.pose import DEG
-from stewart_apc.preload import PreloadProblem, Strategy, load_strategy
-from stewart_apc.redundant_leg import TABLE_6, RedundantLegParams
+from stewart_apc.model.description import ActuatorLimits, Platform
+from stewart_apc.model.environment import StiffEnvironment
+from stewart_apc.model.kinematics import leg_geometry, leg_motion
+from stewart_apc.model.multibody import ChainState, Multibody, chain_state, load_multibody
+from stewart_apc.model.pose import DEG
+from stewart_apc.model.trajectories import LoadCase, platform_trajectory
+from stewart_apc.model.urdf import write_urdf
+from stewart_apc.preload.efficiency import preload_ratios
+from stewart_apc.preload.problem import PreloadProblem, Strategy, load_strategy
 from stewart_apc.sim.ballscrew import (
     INNER_I,
     L_LINEAR_PHASE,
@@ -111,8 +113,6 @@ from stewart_apc.sim.ballscrew import (
 )
 from stewart_apc.sim.force_tracking import leg_parameters
 from stewart_apc.timeseries import WRENCH_COLUMNS
-from stewart_apc.trajectories import LoadCase, platform_trajectory
-from stewart_apc.urdf import write_urdf
 
 PRELOADS = ("dmp", "apc")
 SPECIMEN_STIFFNESS = (100.0, 120.0, 1250.0, 7.5, 7.5, 4.5)

@@ -16,14 +16,14 @@ from typing import Any
 import numpy as np
 
 from stewart_apc.arrays import BoolArray, FloatArray
-from stewart_apc.description import Platform
-from stewart_apc.efficiency import preload_ratios
-from stewart_apc.force_control import RedundantLegLoop
-from stewart_apc.kinematics import leg_geometry, leg_motion
-from stewart_apc.preload import Strategy
-from stewart_apc.redundant_leg import TABLE_5, RedundantLegParams
+from stewart_apc.control.force_control import RedundantLegLoop
+from stewart_apc.control.redundant_leg import TABLE_5, RedundantLegParams
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import leg_geometry, leg_motion
+from stewart_apc.model.trajectories import LoadCase, platform_trajectory
+from stewart_apc.preload.efficiency import preload_ratios
+from stewart_apc.preload.problem import Strategy
 from stewart_apc.sim.optimisation import OptimisationRun, simulate_optimisation
-from stewart_apc.trajectories import LoadCase, platform_trajectory
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ environment (Figs. 10, 11).
 The trajectory and the environment's wrench are computed for the whole run at once; the
 dynamics model turns them into the affine model :math:`f = a + B f_r` in one batch (as in
 the paper, Eq. 15 with the measured wrench). The strategy then runs tick by tick through
-the runtime's own :func:`~stewart_apc.control_tick.solve_preload`, on the *measured*
+the runtime's own :func:`~stewart_apc.control.control_tick.solve_preload`, on the *measured*
 wrench (optional load-cell noise and a one-tick delay), while the legs feel the *true* one.
 """
 
@@ -19,14 +19,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stewart_apc.arrays import BoolArray, FloatArray
-from stewart_apc.control_tick import solve_preload, task_sign
-from stewart_apc.description import Platform
+from stewart_apc.control.control_tick import solve_preload, task_sign
 from stewart_apc.dynamics import make_model
-from stewart_apc.environment import StiffEnvironment
 from stewart_apc.errors import InputError
-from stewart_apc.preload import Status, Strategy
+from stewart_apc.model.description import Platform
+from stewart_apc.model.environment import StiffEnvironment
+from stewart_apc.model.trajectories import LoadCase, platform_trajectory
+from stewart_apc.preload.problem import Status, Strategy
 from stewart_apc.timeseries import POSE_COLUMNS, WRENCH_COLUMNS, Columns
-from stewart_apc.trajectories import LoadCase, platform_trajectory
 
 # Table 4's stiffness is lost. These values (N/mm, N*m/deg) make the x-shear case's optimal
 # preload peak near 1.2 kN and the x-bending case's near 0.65 kN, as Figs. 10 and 11 show.

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from stewart_apc.description import Platform, load_platform
+from stewart_apc.model.description import Platform, load_platform
+from stewart_apc.model.trajectories import EXPERIMENT_CASES
 from stewart_apc.sim.calibration import (
     CASES,
     Calibration,
@@ -30,7 +31,6 @@ from stewart_apc.sim.calibration import (
     write_table,
 )
 from stewart_apc.sim.experiment import ExperimentSettings
-from stewart_apc.trajectories import EXPERIMENT_CASES
 
 Apply = Callable[[ExperimentSettings, float], ExperimentSettings]
 CYCLES = 1.0

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError, WorkspaceError
-from stewart_apc.kinematics import check_workspace
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import check_workspace
 from stewart_apc.timeseries import POSE_COLUMNS, WRENCH_COLUMNS, Columns
 
 LEG_COLUMNS = tuple(f"leg_{k}_N" for k in range(1, 7))

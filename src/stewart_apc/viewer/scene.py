@@ -28,10 +28,10 @@ from meshcat.path import Path
 from numpy.typing import NDArray
 
 from stewart_apc.arrays import BoolArray, FloatArray
-from stewart_apc.description import Platform
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.multibody import Multibody, load_multibody, tree_state
-from stewart_apc.urdf import write_urdf
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.multibody import Multibody, load_multibody, tree_state
+from stewart_apc.model.urdf import write_urdf
 from stewart_apc.viewer.arrows import arrow_matrices, arrow_meshes, hex_colour
 from stewart_apc.viewer.camera import camera_commands
 from stewart_apc.viewer.frames import PlatformFrames

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import ActuatorLimits
+from stewart_apc.model.description import ActuatorLimits
 
 
 class Zone(enum.Enum):

@@ -16,9 +16,9 @@ import numpy as np
 import pinocchio as pin
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform
 from stewart_apc.errors import InputError
-from stewart_apc.pose import pose_from_edge, rotation_matrix
+from stewart_apc.model.description import Platform
+from stewart_apc.model.pose import pose_from_edge, rotation_matrix
 
 
 def payload_inertia(urdf: str | Path, configuration: FloatArray | None = None) -> pin.Inertia:

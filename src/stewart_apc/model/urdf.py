@@ -8,7 +8,7 @@ redundant legs 7, 8, ...):
   the ``floating`` joint ``platform_free``, which Pinocchio parses as a free-flyer whose
   configuration is the pose of o in O;
 - leg k: revolute ``leg{k}_u1`` at ``A_k`` with the universal-joint frame ``U_k`` of
-  :mod:`stewart_apc.leg_frames` (axis x) -> link ``leg{k}_cross`` -> revolute ``leg{k}_u2``
+  :mod:`stewart_apc.model.leg_frames` (axis x) -> link ``leg{k}_cross`` -> revolute ``leg{k}_u2``
   (axis y) -> link ``leg{k}_cylinder`` (z along the leg) -> prismatic ``leg{k}_actuator``
   (axis z, position = leg length ``l_k``, so the piston frame sits at ``B_k``) -> link
   ``leg{k}_piston``;
@@ -18,7 +18,7 @@ redundant legs 7, 8, ...):
 - ``<stewart_apc format="toml">``: the platform description it was generated from, so
   ``--platform file.urdf`` rebuilds the same :class:`Platform`.
 
-Run ``python -m stewart_apc.urdf`` to regenerate the committed URDF and MJCF files.
+Run ``python -m stewart_apc.model.urdf`` to regenerate the committed URDF and MJCF files.
 """
 
 from __future__ import annotations
@@ -33,17 +33,17 @@ import numpy as np
 import tomli_w
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import (
+from stewart_apc.errors import InputError
+from stewart_apc.model.description import (
     URDF_DIR,
     Platform,
     available_presets,
     load_platform,
     platform_from_dict,
 )
-from stewart_apc.errors import InputError
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.leg_frames import universal_joint_frames
-from stewart_apc.pose import rotation_angles
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.leg_frames import universal_joint_frames
+from stewart_apc.model.pose import rotation_angles
 
 PLATFORM_JOINT = "platform_free"
 CYLINDER_RADIUS = 0.025
@@ -204,7 +204,7 @@ def parse_urdf_text(text: str, where: str) -> ET.Element:
 
 def generate_files(directory: Path = URDF_DIR) -> list[Path]:
     """Write ``<preset>.urdf`` and ``<preset>.xml`` (MJCF) for every preset TOML."""
-    from stewart_apc.mjcf import write_mjcf
+    from stewart_apc.model.mjcf import write_mjcf
 
     written = []
     for name in available_presets():
@@ -301,7 +301,7 @@ def _vec(v: FloatArray) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m stewart_apc.urdf",
+        prog="python -m stewart_apc.model.urdf",
         description="Regenerate urdf/<preset>.urdf and urdf/<preset>.xml (MJCF) from every "
         "preset TOML in urdf/; the committed files must equal what this writes.",
     )

@@ -14,9 +14,9 @@ import numpy as np
 from matplotlib.backend_bases import FigureCanvasBase
 from matplotlib.figure import Figure
 
-from stewart_apc.control_tick import task_sign
-from stewart_apc.efficiency import LOW_EFFICIENCY, EfficiencySweep
+from stewart_apc.control.control_tick import task_sign
 from stewart_apc.errors import InputError
+from stewart_apc.preload.efficiency import LOW_EFFICIENCY, EfficiencySweep
 
 if TYPE_CHECKING:  # the runs' modules load the simulations; the figures only read them
     from stewart_apc.sim.experiment import ExperimentRun

@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 
 from stewart_apc.arrays import BoolArray, FloatArray
-from stewart_apc.description import Platform
 from stewart_apc.errors import InputError
-from stewart_apc.kinematics import leg_geometry, workspace_violations
-from stewart_apc.pose import DEG, MM, rotation_matrix
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import leg_geometry, workspace_violations
+from stewart_apc.model.pose import DEG, MM, rotation_matrix
 
 AXES = ("tx", "ty", "tz", "rx", "ry", "rz")
 LOW_EFFICIENCY = 0.05
@@ -129,7 +129,7 @@ def axis_poses(platform: Platform, axis: str, values: FloatArray) -> FloatArray:
 def preload_ratios(platform: Platform, poses: FloatArray) -> FloatArray:
     """``(N, 6, m)``: ``B`` of Eq. 15 at each pose, the legs' forces per newton of preload."""
     # SciPy loads with the first ratios, not with the module: the CLI names AXES in its help.
-    from stewart_apc.affine import affine_from_platform_wrench
+    from stewart_apc.dynamics.affine import affine_from_platform_wrench
 
     geo = leg_geometry(platform, poses)
     zero = np.zeros((len(geo.lengths), 6))

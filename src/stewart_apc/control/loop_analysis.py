@@ -5,9 +5,9 @@ The loop, one tick ``T`` at a time (``stewart_apc.runtime.loop``):
 1. the tick reads the preload ``f_7m`` (the hexapod telemetry's load stud, ``preload_delay``
    old) and the ballscrew position ``x_m`` (the EPOS2 driver cycle's newest state,
    ``position_delay`` old);
-2. Eq. 22 (:class:`~stewart_apc.force_control.ForceController`, Tustin at ``T``) turns
+2. Eq. 22 (:class:`~stewart_apc.control.force_control.ForceController`, Tustin at ``T``) turns
    ``f_7d - f_7m`` into the spring compression ``Delta x_d``; the position loop
-   (:func:`~stewart_apc.control_tick.ballscrew_velocity`) sends
+   (:func:`~stewart_apc.control.control_tick.ballscrew_velocity`) sends
    ``u = (x_bd[k] - x_bd[k-1]) / T + K_p (x_bd[k] - x_m)``;
 3. the drive applies ``u`` ``command_delay`` later and holds it for a tick (zero-order hold);
    its velocity loop is a first-order lag ``tau_v``
@@ -26,7 +26,7 @@ and the delayed commands sit in a shift register. The loop is broken at the velo
 where the driver's transport delay acts, so the gain margin is the factor on ``u`` (both the
 feed-forward and the position path) and the delay margin is the extra command delay that puts
 a closed-loop pole on the unit circle (found from the poles, not estimated from the phase
-margin). The wrench low-pass of :class:`~stewart_apc.control_tick.ControlTick` acts on the
+margin). The wrench low-pass of :class:`~stewart_apc.control.control_tick.ControlTick` acts on the
 set-point path, outside this loop (the preload does not move the wrench on a stiff platform),
 so it does not enter the margins.
 """
@@ -43,10 +43,10 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from stewart_apc.arrays import ComplexArray, FloatArray
-from stewart_apc.description import Platform
+from stewart_apc.control.force_control import ForceController
+from stewart_apc.control.redundant_leg import RedundantLegParams
 from stewart_apc.errors import InputError
-from stewart_apc.force_control import ForceController
-from stewart_apc.redundant_leg import RedundantLegParams
+from stewart_apc.model.description import Platform
 
 DRIVE_LAG = 0.002
 """s: the EPOS2 velocity loop as a first-order lag (the simulated rig's ``tau``)."""

@@ -2,10 +2,10 @@
 satisfies them.
 
 :func:`load_multibody` reads any URDF. Loop closures are the ``<loop_closure>`` elements of
-the convention in :mod:`stewart_apc.urdf` (a URDF without them is an ordinary open-chain
+the convention in :mod:`stewart_apc.model.urdf` (a URDF without them is an ordinary open-chain
 model). Joint ids and ``idx_qs``/``idx_vs`` are looked up by name, since the parser orders
 joints its own way. When the URDF also holds a ``<stewart_apc>`` description and the leg
-chains of :mod:`stewart_apc.urdf`, :func:`tree_state` maps a platform state to the full
+chains of :mod:`stewart_apc.model.urdf`, :func:`tree_state` maps a platform state to the full
 tree configuration, velocity and acceleration.
 """
 
@@ -19,11 +19,11 @@ import numpy as np
 import pinocchio as pin
 
 from stewart_apc.arrays import FloatArray, IntArray
-from stewart_apc.description import Platform
+from stewart_apc.dynamics.kernels import loop_closing_state
 from stewart_apc.errors import InputError
-from stewart_apc.kernels import loop_closing_state
-from stewart_apc.kinematics import as_batch, as_batch_of
-from stewart_apc.urdf import PLATFORM_JOINT, embedded_platform, leg_names, parse_urdf_text
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import as_batch, as_batch_of
+from stewart_apc.model.urdf import PLATFORM_JOINT, embedded_platform, leg_names, parse_urdf_text
 
 
 @dataclass(frozen=True)
@@ -155,8 +155,8 @@ def chain_state(
     accel: FloatArray | None = None,
 ) -> ChainState:
     """The loop-closing tree state (Eqs. 4, 5, 14 and the universal-joint angles of
-    :mod:`stewart_apc.leg_frames` with their first and second derivatives), computed by
-    :func:`stewart_apc.kernels.loop_closing_state`.
+    :mod:`stewart_apc.model.leg_frames` with their first and second derivatives), computed by
+    :func:`stewart_apc.dynamics.kernels.loop_closing_state`.
 
     With ``u = U_k^T s_k = (sin t2, -sin t1 cos t2, cos t1 cos t2)``:
     ``t2 = asin u_0``, ``t1 = atan2(-u_1, u_2)``, differentiated through
@@ -222,7 +222,7 @@ def _closure(model: pin.Model, el: ET.Element, where: str) -> LoopClosure:
 def _leg_chains(
     model: pin.Model, closures: tuple[LoopClosure, ...], where: str
 ) -> LegChains | None:
-    """The Stewart layout of :mod:`stewart_apc.urdf`, or None for any other tree."""
+    """The Stewart layout of :mod:`stewart_apc.model.urdf`, or None for any other tree."""
     if not model.existJointName(PLATFORM_JOINT) or not closures:
         return None
     names = leg_names(len(closures))

@@ -14,9 +14,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform
 from stewart_apc.errors import InputError
-from stewart_apc.pose import DEG, MM, rotation_matrix
+from stewart_apc.model.description import Platform
+from stewart_apc.model.pose import DEG, MM, rotation_matrix
 
 
 @dataclass(frozen=True)

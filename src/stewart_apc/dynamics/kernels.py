@@ -4,11 +4,11 @@ tree state of the multibody and the projection of the tree's forces onto the pla
 A control tick is a batch of one, and at that size numpy costs its call overhead, not its
 arithmetic; so each computation is written once, as loops over samples and legs compiled
 by numba, and serves the tick and the batch alike. Callers validate their inputs first
-(:func:`stewart_apc.kinematics.as_batch`). A kernel allocates its outputs and scratch once
+(:func:`stewart_apc.model.kinematics.as_batch`). A kernel allocates its outputs and scratch once
 per call, never per sample. The helpers are inlined into the kernels: called as separate
 functions they cost the static model a third of its time per sample.
 
-Conventions as in :mod:`stewart_apc.kinematics`: poses ``(x, y, z, rx, ry, rz)`` with
+Conventions as in :mod:`stewart_apc.model.kinematics`: poses ``(x, y, z, rx, ry, rz)`` with
 ``R = Rz Ry Rx``, twists and accelerations of point o in O, legs 1-6 first and the ``m``
 redundant legs last.
 """
@@ -106,7 +106,7 @@ def loop_closing_state(
     nv: int,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     r"""The tree state that closes every loop (Eqs. 4, 5, 14 and the universal-joint angles
-    of :mod:`stewart_apc.leg_frames` with their first and second derivatives).
+    of :mod:`stewart_apc.model.leg_frames` with their first and second derivatives).
 
     Each leg's velocity and acceleration of :math:`B_i` give :math:`\dot l = s \cdot v_B`,
     :math:`\dot s = (v_B - \dot l s) / l`, :math:`\ddot l = s \cdot a_B + l |\dot s|^2`,

@@ -30,9 +30,9 @@ from stewart_apc.config import (
     validate,
 )
 from stewart_apc.errors import InputError
-from stewart_apc.pose import DEG, MM
+from stewart_apc.model.pose import DEG, MM
 
-URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
+URDF_DIR = Path(__file__).resolve().parents[3] / "urdf"
 Sign = Literal["both", "compression", "tension"]
 SIGNS: tuple[str, ...] = get_args(Sign)
 
@@ -385,7 +385,7 @@ def load_platform(spec: str | Path) -> Platform:
     """A preset name (``paper-upper``), or a path to a platform TOML or generated URDF."""
     path = Path(spec)
     if path.suffix.lower() == ".urdf":
-        from stewart_apc.urdf import platform_from_urdf
+        from stewart_apc.model.urdf import platform_from_urdf
 
         return platform_from_urdf(path)
     if path.suffix.lower() != ".toml":

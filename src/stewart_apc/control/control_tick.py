@@ -26,10 +26,11 @@ import numpy as np
 from scipy import signal
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import ActuatorLimits
+from stewart_apc.control.force_control import ForceController
+from stewart_apc.control.redundant_leg import RedundantLegParams
 from stewart_apc.errors import InputError
-from stewart_apc.force_control import ForceController
-from stewart_apc.preload import (
+from stewart_apc.model.description import ActuatorLimits
+from stewart_apc.preload.problem import (
     PreloadProblem,
     PreloadSolution,
     Status,
@@ -37,7 +38,6 @@ from stewart_apc.preload import (
     inside_redundant_range,
     safe_margin,
 )
-from stewart_apc.redundant_leg import RedundantLegParams
 
 if TYPE_CHECKING:  # the models' package loads Pinocchio; a tick only calls one it is given
     from stewart_apc.dynamics import DynamicsModel

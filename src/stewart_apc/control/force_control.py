@@ -17,7 +17,7 @@ Two discrete controllers, each at its own rate:
   integrator's state *is* the commanded spring compression ``Delta x_d`` and clamping it is
   the anti-windup.
 
-:class:`RedundantLegLoop` ties both to the plant of :mod:`stewart_apc.redundant_leg` and
+:class:`RedundantLegLoop` ties both to the plant of :mod:`stewart_apc.control.redundant_leg` and
 refuses gains whose linearised, discretised closed loop has a pole on or outside the unit
 circle (:func:`loop_poles`).
 """
@@ -29,8 +29,8 @@ import math
 import numpy as np
 
 from stewart_apc.arrays import ComplexArray, FloatArray
+from stewart_apc.control.redundant_leg import RedundantLegParams, RedundantLegPlant
 from stewart_apc.errors import InputError
-from stewart_apc.redundant_leg import RedundantLegParams, RedundantLegPlant
 
 
 class PositionPid:

@@ -13,9 +13,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform
 from stewart_apc.errors import InputError
-from stewart_apc.pose import DEG, MM, cross, rotation_angles, rotation_matrix
+from stewart_apc.model.description import Platform
+from stewart_apc.model.pose import DEG, MM, cross, rotation_angles, rotation_matrix
 
 AXIS_OF = {"x": 0, "y": 1, "z": 2}
 KINDS = {"shear": 0, "compression": 0, "bending": 3, "torsion": 3}

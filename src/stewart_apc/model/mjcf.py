@@ -1,4 +1,4 @@
-"""The platform as MJCF: the same tree as :mod:`stewart_apc.urdf`, closed by ``connect``
+"""The platform as MJCF: the same tree as :mod:`stewart_apc.model.urdf`, closed by ``connect``
 equalities, in a form that both MuJoCo and Pinocchio's MJCF parser load.
 
 MJCF closes loops natively, so the file is written in the assembled (home) pose: every body
@@ -31,11 +31,11 @@ import numpy as np
 import pinocchio as pin
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform
-from stewart_apc.kinematics import leg_geometry
-from stewart_apc.leg_frames import universal_joint_frames
-from stewart_apc.pose import rotation_matrix
-from stewart_apc.urdf import (
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.leg_frames import universal_joint_frames
+from stewart_apc.model.pose import rotation_matrix
+from stewart_apc.model.urdf import (
     COLOURS,
     CYLINDER_RADIUS,
     DISC_THICKNESS,

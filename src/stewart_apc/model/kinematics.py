@@ -13,9 +13,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import Platform
 from stewart_apc.errors import ConvergenceError, InputError, WorkspaceError
-from stewart_apc.pose import cross, dot, euler_rate_matrix, pose_to_edge, rotation_matrix, skew
+from stewart_apc.model.description import Platform
+from stewart_apc.model.pose import (
+    cross,
+    dot,
+    euler_rate_matrix,
+    pose_to_edge,
+    rotation_matrix,
+    skew,
+)
 
 
 @dataclass(frozen=True)

@@ -32,10 +32,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from stewart_apc.affine import AffineForces
 from stewart_apc.arrays import FloatArray
-from stewart_apc.description import SIGNS, ActuatorLimits
+from stewart_apc.dynamics.affine import AffineForces
 from stewart_apc.errors import InputError
+from stewart_apc.model.description import SIGNS, ActuatorLimits
 
 ENTRY_POINT_GROUP = "stewart_apc.strategies"
 SIGN_PATTERNS = ("auto", "compression", "tension")

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from stewart_apc.model.description import LegInertia, Platform
-from stewart_apc.model.kinematics import leg_geometry
-from stewart_apc.model.leg_frames import universal_joint_angles, universal_joint_frames
+from stewart_apc.model.kinematics import LegGeometry, leg_geometry
+from stewart_apc.model.leg_frames import universal_joint_frames
 from stewart_apc.model.pose import rotation_matrix
 
 
@@ -59,6 +59,40 @@ def rot_x(angle: float) -> np.ndarray:
 def rot_y(angle: float) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def universal_joint_angles(frames: np.ndarray, units: np.ndarray) -> np.ndarray:
+    """``(..., n, 2)`` angles ``(theta_1, theta_2)`` that point leg axes along ``units``, for
+    the universal-joint ``frames`` of :mod:`stewart_apc.model.leg_frames`.
+
+    With ``u = U_i^T s_i = Rx(theta_1) Ry(theta_2) e_z
+    = (sin theta_2, -sin theta_1 cos theta_2, cos theta_1 cos theta_2)``.
+    """
+    u = np.einsum("kji,...kj->...ki", frames, units)
+    theta_2 = np.arcsin(np.clip(u[..., 0], -1.0, 1.0))
+    theta_1 = np.arctan2(-u[..., 1], u[..., 2])
+    return np.stack([theta_1, theta_2], axis=-1)
+
+
+def platform_wrench_map(geometry: LegGeometry, point: np.ndarray) -> np.ndarray:
+    """``(N, 6, 6)`` map from a wrench ``(F, M)`` at ``point`` (in o) to the same wrench
+    about the origin of o, both in O: ``M_o = M + (R r) x F``."""
+    r = np.einsum("nij,j->ni", geometry.R, np.asarray(point, dtype=float))
+    X = np.zeros((len(r), 6, 6))
+    X[:, :3, :3] = np.eye(3)
+    X[:, 3:, 3:] = np.eye(3)
+    X[:, 3:, :3] = skew(r)
+    return X
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrix ``[v]x`` for ``(..., 3)``; returns ``(..., 3, 3)``."""
+    v = np.asarray(v, dtype=float)
+    S = np.zeros((*v.shape[:-1], 3, 3))
+    S[..., 0, 1], S[..., 0, 2] = -v[..., 2], v[..., 1]
+    S[..., 1, 0], S[..., 1, 2] = v[..., 2], -v[..., 0]
+    S[..., 2, 0], S[..., 2, 1] = -v[..., 1], v[..., 0]
+    return S
 
 
 def joint_frames(platform: Platform) -> np.ndarray:

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from stewart_apc.dynamics.affine import affine_from_platform_wrench
 from stewart_apc.dynamics.paper import PaperModel
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.model.kinematics import leg_geometry, leg_motion
@@ -41,6 +42,20 @@ def gravity_gradient(platform, pose, h=1e-6):
             - potential_energy(platform, perturbed(pose, -e))
         ) / (2 * h)
     return grad
+
+
+def test_the_split_balances_the_wrench_for_any_preload(platform, rng):
+    """Eqs. 12, 13, 15: with f_{1..6} = a + B f_r and the redundant legs at f_r, the legs'
+    axial forces f - p balance the platform wrench, J^T (f - p) = W."""
+    poses = platform.home + rng.uniform(-1, 1, (50, 6)) * SCALE
+    J = leg_geometry(platform, poses).jacobian
+    W = rng.normal(size=(50, 6)) * [300, 300, 300, 30, 30, 30]
+    piston = rng.normal(size=J.shape[:2]) * 20
+    preload = rng.uniform(-1000, 1000, (50, platform.n_redundant))
+    split = affine_from_platform_wrench(J, W, piston)
+    forces = np.concatenate([split.leg_forces(preload), preload], axis=1)
+    balance = np.einsum("nki,nk->ni", J, forces - piston)
+    np.testing.assert_allclose(balance, W, rtol=0, atol=1e-9 * np.abs(W).max())
 
 
 def test_static_model_obeys_virtual_work_with_massive_legs(platform, rng):

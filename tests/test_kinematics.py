@@ -2,8 +2,15 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
 
 from stewart_apc.errors import ConvergenceError, InputError, WorkspaceError
+from stewart_apc.model.compiled_geometry import (
+    leg_unit,
+    quaternion,
+    rotation,
+    subtract_wrench_at_origin,
+)
 from stewart_apc.model.kinematics import (
     check_workspace,
     forward_kinematics,
@@ -137,3 +144,45 @@ def test_wrench_moves_to_origin(upper, rng):
     r = geo.R[0] @ upper.interaction_point
     assert moved[0, :3] == pytest.approx(w[0, :3])
     assert moved[0, 3:] == pytest.approx(w[0, 3:] + np.cross(r, w[0, :3]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-1, 1), min_size=6, max_size=6))
+def test_compiled_leg_unit_is_eq_4_of_leg_geometry(upper, offset):
+    pose = upper.home + np.array(offset) * SCALE
+    geo = leg_geometry(upper, pose)
+    R = np.empty((3, 3))
+    rotation(*pose[3:], R)
+    np.testing.assert_allclose(R, geo.R[0], rtol=0, atol=1e-15)
+    s = np.empty(3)
+    for i, (A, Rb) in enumerate(zip(upper.all_base_joints, geo.Rb[0], strict=True)):
+        length = leg_unit(pose, Rb, A, s)
+        assert length == pytest.approx(geo.lengths[0, i], rel=1e-14)
+        np.testing.assert_allclose(s, geo.units[0, i], rtol=0, atol=1e-14)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3))
+def test_compiled_rotation_and_quaternion_are_rz_ry_rx(angles):
+    R = np.empty((3, 3))
+    rotation(*angles, R)
+    np.testing.assert_allclose(R, rotation_matrix(np.array(angles)), rtol=0, atol=1e-15)
+    q = np.empty(4)
+    quaternion(*angles, q, np.arange(4))
+    np.testing.assert_allclose(Rotation.from_quat(q).as_matrix(), R, rtol=0, atol=1e-14)
+    assert np.linalg.norm(q) == pytest.approx(1.0, abs=1e-15)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(-1, 1), min_size=6, max_size=6),
+    st.lists(st.floats(-1e3, 1e3), min_size=6, max_size=6),
+)
+def test_compiled_wrench_at_origin_is_wrench_at_origin(upper, offset, wrench):
+    pose = upper.home + np.array(offset) * SCALE
+    geo = leg_geometry(upper, pose)
+    w = np.array([wrench])
+    W = np.zeros(6)
+    subtract_wrench_at_origin(geo.R[0], upper.interaction_point, w[0], W)
+    moved = wrench_at_origin(geo, upper.interaction_point, w)[0]
+    np.testing.assert_allclose(-W, moved, rtol=1e-14, atol=1e-11)

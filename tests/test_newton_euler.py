@@ -9,17 +9,20 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from stewart_apc.model.description import LegInertia, Platform, load_platform
-from stewart_apc.model.kinematics import leg_geometry, platform_wrench_map
-from stewart_apc.model.leg_frames import universal_joint_angles, universal_joint_frames
+from stewart_apc.model.description import LegInertia, Platform
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.leg_frames import universal_joint_frames
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
 from tests.newton_euler import (
     joint_frames,
     leg_body_motion,
     leg_reaction_on_platform,
     newton_euler_leg_forces,
+    platform_wrench_map,
     rot_x,
     rot_y,
+    universal_joint_angles,
 )
 
 PRESETS = ["paper-upper", "paper-inner"]

@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 from stewart_apc.dynamics import MODELS, make_model
 from stewart_apc.dynamics.rigid import RigidModel
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import load_platform
-from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.kinematics import leg_geometry, leg_motion
 from stewart_apc.model.multibody import chain_state
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
 
 PRESETS = ["paper-upper", "paper-inner"]
@@ -128,6 +128,25 @@ def test_momentum_rate_balances_the_legs_and_gravity_for_a_lone_platform():
     F = m * (accel[:3] + np.cross(alpha, c) + np.cross(w, np.cross(w, c)))
     M = I @ alpha + np.cross(w, I @ w) + np.cross(c, F)
     np.testing.assert_allclose(total, np.concatenate([F, M]), rtol=1e-10, atol=1e-9)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), name=st.sampled_from(PRESETS))
+def test_loop_closing_actuators_follow_the_leg_kinematics(seed, name):
+    """The compiled tree state's actuator joints are Eqs. 4, 5 and 14 of the numpy
+    kinematics: lengths, rates, accelerations and Jacobian rows."""
+    model = MODELS_BY_NAME[name]
+    pose, twist, accel, _ = _state(model.platform, np.random.default_rng(seed))
+    state = chain_state(model.multibody, pose, twist, accel)
+    geo = leg_geometry(model.platform, pose)
+    mot = leg_motion(geo, twist, accel)
+    actuator_q = model.multibody.legs.leg_q[:, 2]
+    actuator_v = model.multibody.legs.leg_v[:, 2]
+    np.testing.assert_allclose(state.q[0, actuator_q], geo.lengths[0], rtol=1e-14)
+    np.testing.assert_allclose(state.v[0, actuator_v], mot.rates[0], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(state.a[0, actuator_v], mot.accelerations[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(state.rows[0, :, 2, :], geo.jacobian[0], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(state.R[0], geo.R[0], rtol=0, atol=1e-15)
 
 
 def test_batch_equals_samples_one_by_one():

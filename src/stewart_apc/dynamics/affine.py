@@ -10,9 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dgesv
 
 from stewart_apc.arrays import FloatArray
+from stewart_apc.dynamics.affine_kernel import split_affine_batch
 
 
 @dataclass(frozen=True)
@@ -47,23 +47,16 @@ def affine_from_platform_wrench(
     legs' axial forces must supply about o in O, :math:`J^T f_s = W`. With the piston terms
     ``p_i`` of Eq. 13 (N, 6+m), actuator forces are :math:`f_u = f_s + p`, so
 
-    .. math::  f_{u,1..6} = J_6^{-T} (W + J_r^T p_r) + p_6 - J_6^{-T} J_r^T f_r .
+    .. math::  f_{u,1..6} = J_6^{-T} (W + J_r^T p_r) + p_6 - J_6^{-T} J_r^T f_r ,
+
+    computed by :func:`stewart_apc.dynamics.affine_kernel.split_affine`, the split the
+    compiled models inline.
     """
-    J6T = np.swapaxes(jacobian[:, :6, :], 1, 2)
-    JrT = np.swapaxes(jacobian[:, 6:, :], 1, 2)
-    rhs = wrench if piston_axial is None else wrench + (JrT @ piston_axial[:, 6:, None])[..., 0]
-    sol = _solve(J6T, np.concatenate([rhs[..., None], -JrT], axis=-1))
-    a = sol[..., 0] if piston_axial is None else sol[..., 0] + piston_axial[:, :6]
-    return AffineForces(a=a, B=sol[..., 1:])
-
-
-def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
-    """``np.linalg.solve`` on stacks ``(N, 6, 6)``, ``(N, 6, k)``."""
-    if len(A) != 1:
-        return np.linalg.solve(A, b).astype(np.float64, copy=False)
-    # One control tick: LAPACK directly costs a quarter of np.linalg.solve's overhead.
-    _, _, x, info = dgesv(A[0], b[0])
-    if info > 0:
-        raise np.linalg.LinAlgError("Singular matrix")
-    solution: FloatArray = x[None]
-    return solution
+    J = np.ascontiguousarray(jacobian, dtype=np.float64)
+    W = np.ascontiguousarray(wrench, dtype=np.float64)
+    if piston_axial is None:
+        p = np.zeros(J.shape[:2])
+    else:
+        p = np.ascontiguousarray(piston_axial, dtype=np.float64)
+    a, B = split_affine_batch(J, W, p)
+    return AffineForces(a=a, B=B)

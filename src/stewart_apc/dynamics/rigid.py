@@ -25,7 +25,7 @@ import pinocchio as pin
 
 from stewart_apc.arrays import FloatArray, IntArray
 from stewart_apc.dynamics.affine import AffineForces
-from stewart_apc.dynamics.kernels import platform_wrench, rigid_affine
+from stewart_apc.dynamics.rigid_kernel import platform_wrench, rigid_affine
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import Platform
 from stewart_apc.model.kinematics import as_batch_of

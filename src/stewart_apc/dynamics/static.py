@@ -20,7 +20,7 @@ import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.dynamics.affine import AffineForces
-from stewart_apc.dynamics.kernels import static_affine
+from stewart_apc.dynamics.static_kernel import static_affine
 from stewart_apc.model.description import Platform
 from stewart_apc.model.kinematics import as_batch, as_batch_of
 

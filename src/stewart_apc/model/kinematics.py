@@ -21,7 +21,6 @@ from stewart_apc.model.pose import (
     euler_rate_matrix,
     pose_to_edge,
     rotation_matrix,
-    skew,
 )
 
 
@@ -113,17 +112,6 @@ def leg_motion(geometry: LegGeometry, twist: FloatArray, accel: FloatArray) -> L
     alpha = (cross(s, aB) - 2.0 * rates[..., None] * omega) / l
     acc = dot(s, aB) + geometry.lengths * dot(omega, omega)
     return LegMotion(rates=rates, omega=omega, alpha=alpha, accelerations=acc)
-
-
-def platform_wrench_map(geometry: LegGeometry, point: FloatArray) -> FloatArray:
-    """``(N, 6, 6)`` map from a wrench ``(F, M)`` at ``point`` (in o) to the same wrench
-    about the origin of o, both in O: ``M_o = M + (R r) x F``."""
-    r = np.einsum("nij,j->ni", geometry.R, np.asarray(point, dtype=float))
-    X = np.zeros((len(r), 6, 6))
-    X[:, :3, :3] = np.eye(3)
-    X[:, 3:, 3:] = np.eye(3)
-    X[:, 3:, :3] = skew(r)
-    return X
 
 
 def wrench_at_origin(geometry: LegGeometry, point: FloatArray, wrench: FloatArray) -> FloatArray:

@@ -24,15 +24,3 @@ def universal_joint_frames(home_units: FloatArray) -> FloatArray:
     x /= np.linalg.norm(x, axis=-1, keepdims=True)
     y = np.cross(z, x)
     return np.stack([x, y, z], axis=-1)
-
-
-def universal_joint_angles(frames: FloatArray, units: FloatArray) -> FloatArray:
-    """``(..., n, 2)`` angles ``(theta_1, theta_2)`` that point leg axes along ``units``.
-
-    With ``u = U_i^T s_i = Rx(theta_1) Ry(theta_2) e_z
-    = (sin theta_2, -sin theta_1 cos theta_2, cos theta_1 cos theta_2)``.
-    """
-    u = np.einsum("kji,...kj->...ki", frames, units)
-    theta_2 = np.arcsin(np.clip(u[..., 0], -1.0, 1.0))
-    theta_1 = np.arctan2(-u[..., 1], u[..., 2])
-    return np.stack([theta_1, theta_2], axis=-1)

@@ -19,11 +19,12 @@ import numpy as np
 import pinocchio as pin
 
 from stewart_apc.arrays import FloatArray, IntArray
-from stewart_apc.dynamics.kernels import loop_closing_state
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import Platform
 from stewart_apc.model.kinematics import as_batch, as_batch_of
-from stewart_apc.model.urdf import PLATFORM_JOINT, embedded_platform, leg_names, parse_urdf_text
+from stewart_apc.model.loop_closure_kernel import loop_closing_state
+from stewart_apc.model.platform_files import embedded_platform, parse_urdf_text
+from stewart_apc.model.urdf import PLATFORM_JOINT, leg_names
 
 
 @dataclass(frozen=True)
@@ -156,7 +157,7 @@ def chain_state(
 ) -> ChainState:
     """The loop-closing tree state (Eqs. 4, 5, 14 and the universal-joint angles of
     :mod:`stewart_apc.model.leg_frames` with their first and second derivatives), computed by
-    :func:`stewart_apc.dynamics.kernels.loop_closing_state`.
+    :func:`stewart_apc.model.loop_closure_kernel.loop_closing_state`.
 
     With ``u = U_k^T s_k = (sin t2, -sin t1 cos t2, cos t1 cos t2)``:
     ``t2 = asin u_0``, ``t1 = atan2(-u_1, u_2)``, differentiated through

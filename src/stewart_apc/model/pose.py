@@ -7,6 +7,7 @@ Edge convention (DESIGN.md): ``x y z`` in mm, ``rx ry rz`` in degrees,
 from __future__ import annotations
 
 import math
+from typing import TypeVar
 
 import numpy as np
 
@@ -21,31 +22,35 @@ def rotation_matrix(angles: FloatArray) -> FloatArray:
     angles = np.asarray(angles, dtype=float)
     if angles.size == 3:
         # One pose per control tick: scalar trigonometry beats a dozen tiny array ops.
-        return _rotation_one(*angles.ravel().tolist()).reshape(*angles.shape[:-1], 3, 3)
-    cx, cy, cz = np.cos(angles[..., 0]), np.cos(angles[..., 1]), np.cos(angles[..., 2])
-    sx, sy, sz = np.sin(angles[..., 0]), np.sin(angles[..., 1]), np.sin(angles[..., 2])
+        rx, ry, rz = angles.ravel().tolist()
+        one = rotation_rows(
+            math.cos(rx), math.cos(ry), math.cos(rz), math.sin(rx), math.sin(ry), math.sin(rz)
+        )
+        return np.array(one).reshape(*angles.shape[:-1], 3, 3)
+    x, y, z = angles[..., 0], angles[..., 1], angles[..., 2]
+    rows = rotation_rows(np.cos(x), np.cos(y), np.cos(z), np.sin(x), np.sin(y), np.sin(z))
     R = np.empty((*angles.shape[:-1], 3, 3))
-    R[..., 0, 0] = cz * cy
-    R[..., 0, 1] = cz * sy * sx - sz * cx
-    R[..., 0, 2] = cz * sy * cx + sz * sx
-    R[..., 1, 0] = sz * cy
-    R[..., 1, 1] = sz * sy * sx + cz * cx
-    R[..., 1, 2] = sz * sy * cx - cz * sx
-    R[..., 2, 0] = -sy
-    R[..., 2, 1] = cy * sx
-    R[..., 2, 2] = cy * cx
+    for i, row in enumerate(rows):
+        for j, entry in enumerate(row):
+            R[..., i, j] = entry
     return R
 
 
-def _rotation_one(rx: float, ry: float, rz: float) -> FloatArray:
-    cx, cy, cz = math.cos(rx), math.cos(ry), math.cos(rz)
-    sx, sy, sz = math.sin(rx), math.sin(ry), math.sin(rz)
-    return np.array(
-        [
-            [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
-            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
-            [-sy, cy * sx, cy * cx],
-        ]
+_Trig = TypeVar("_Trig", float, FloatArray)
+
+
+def rotation_rows(
+    cx: _Trig, cy: _Trig, cz: _Trig, sx: _Trig, sy: _Trig, sz: _Trig
+) -> tuple[tuple[_Trig, _Trig, _Trig], tuple[_Trig, _Trig, _Trig], tuple[_Trig, _Trig, _Trig]]:
+    """The rows of ``Rz(rz) Ry(ry) Rx(rx)`` from the cosines and sines of ``rx, ry, rz``.
+
+    The one statement of the rotation: :func:`rotation_matrix` evaluates it on floats and
+    on arrays, and :func:`stewart_apc.model.compiled_geometry.rotation` compiles it as is.
+    """
+    return (
+        (cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx),
+        (sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx),
+        (-sy, cy * sx, cy * cx),
     )
 
 
@@ -98,16 +103,6 @@ def pose_to_edge(pose: FloatArray) -> FloatArray:
     """SI ``(..., 6)`` pose to mm/deg."""
     p = np.asarray(pose, dtype=float)
     return np.concatenate([p[..., :3] / MM, p[..., 3:] / DEG], axis=-1)
-
-
-def skew(v: FloatArray) -> FloatArray:
-    """Cross-product matrix ``[v]x`` for ``(..., 3)``; returns ``(..., 3, 3)``."""
-    v = np.asarray(v, dtype=float)
-    S = np.zeros((*v.shape[:-1], 3, 3))
-    S[..., 0, 1], S[..., 0, 2] = -v[..., 2], v[..., 1]
-    S[..., 1, 0], S[..., 1, 2] = v[..., 2], -v[..., 0]
-    S[..., 2, 0], S[..., 2, 1] = -v[..., 1], v[..., 0]
-    return S
 
 
 def euler_rate_matrix(angles: FloatArray) -> FloatArray:

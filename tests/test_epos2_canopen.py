@@ -6,12 +6,12 @@ import uuid
 
 import pytest
 from stewart_apc_drivers.epos2.can import CanopenLink
+from stewart_apc_drivers.epos2.canopen_peer import CanopenPeer
 from stewart_apc_drivers.epos2.dictionary import TARGET_VELOCITY
-from stewart_apc_drivers.epos2.sim import (
+from stewart_apc_drivers.epos2.simulated_drive import (
     OPERATION_ENABLED,
     READY_TO_SWITCH_ON,
     SWITCH_ON_DISABLED,
-    CanopenPeer,
     SimulatedEpos2,
 )
 

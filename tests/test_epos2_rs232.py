@@ -12,21 +12,24 @@ from stewart_apc_drivers.epos2.crc import crc_ccitt_words, frame_crc
 from stewart_apc_drivers.epos2.dictionary import VELOCITY_MODE_SETTING
 from stewart_apc_drivers.epos2.frame import (
     MAX_WORDS,
+    READ_OBJECT,
     Frame,
     answer_data,
+    answer_frame,
     decode_frame,
     encode_frame,
     read_object_request,
+    request_address,
     write_object_request,
 )
 from stewart_apc_drivers.epos2.rs232 import Rs232Link
+from stewart_apc_drivers.epos2.rs232_peer import Rs232Peer
 from stewart_apc_drivers.epos2.settings import MAXON_VENDOR_ID
-from stewart_apc_drivers.epos2.sim import (
+from stewart_apc_drivers.epos2.simulated_drive import (
     OPERATION_ENABLED,
     QUICK_STOP_ACTIVE,
     READY_TO_SWITCH_ON,
     SWITCH_ON_DISABLED,
-    Rs232Peer,
     SimulatedEpos2,
 )
 
@@ -166,6 +169,37 @@ def test_answer_error_code_is_decoded():
 def test_answer_data_follows_the_error_code():
     answer = Frame(0x00, bytes(4) + (-5).to_bytes(4, "little", signed=True))
     assert int.from_bytes(answer_data(answer, 0x6064, 0), "little", signed=True) == -5
+
+
+def test_answer_frame_layout_is_error_code_then_value_low_byte_first():
+    raw = encode_frame(answer_frame(0, (-5).to_bytes(4, "little", signed=True)))
+    assert raw[:10] == bytes([0x00, 0x03, 0x00, 0x00, 0x00, 0x00, 0xFB, 0xFF, 0xFF, 0xFF])
+
+
+@given(st.integers(0, 0xFFFF_FFFF), st.binary(min_size=4, max_size=4))
+def test_answer_data_reads_back_the_answer_frame(code, value):
+    answer = answer_frame(code, value)
+    if code:
+        with pytest.raises(ObjectAccessError) as caught:
+            answer_data(answer, 0x6064, 0)
+        assert caught.value.code == code
+    else:
+        assert answer_data(answer, 0x6064, 0) == value
+
+
+@given(st.integers(0, 127), st.integers(0, 0xFFFF), st.integers(0, 0xFF), st.binary(max_size=4))
+def test_request_address_is_the_object_and_node_the_request_was_built_for(
+    node, index, subindex, value
+):
+    assert request_address(read_object_request(node, index, subindex)) == (index, subindex, node)
+    request = write_object_request(node, index, subindex, value)
+    assert request_address(request) == (index, subindex, node)
+
+
+@pytest.mark.parametrize("frame", [Frame(0x00, bytes(8)), Frame(READ_OBJECT, bytes(2))])
+def test_a_frame_that_is_no_object_request_addresses_nothing(frame):
+    with pytest.raises(ProtocolError):
+        request_address(frame)
 
 
 @pytest.mark.parametrize("data", [b"", b"\x01", bytes(2 * MAX_WORDS + 2)])

@@ -19,6 +19,10 @@ class ObjectSpec:
     access: str
 
     @property
+    def address(self) -> tuple[int, int]:
+        return self.index, self.subindex
+
+    @property
     def size(self) -> int:
         return od.ODVariable("", 0, 0).STRUCT_TYPES[self.data_type].size
 
@@ -120,6 +124,8 @@ DEVICE_OBJECTS = (
     VELOCITY_ACTUAL,
     TARGET_VELOCITY,
 )
+
+DEVICE_OBJECTS_BY_ADDRESS = {spec.address: spec for spec in DEVICE_OBJECTS}
 
 # Objects with subindices, by index: a canopen record each.
 RECORDS = {

@@ -20,6 +20,8 @@ ANSWER = 0x00
 ACK_OK = 0x4F  # 'O'
 ACK_FAIL = 0x46  # 'F'
 MAX_WORDS = 256  # Len-1 is one byte
+# WORD index, BYTE subindex, BYTE node ID: how ReadObject and WriteObject address an object.
+OBJECT_ADDRESS = struct.Struct("<HBB")
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,7 +68,7 @@ def decode_frame(raw: bytes) -> Frame:
 
 def read_object_request(node_id: int, index: int, subindex: int) -> Frame:
     """ReadObject (0x10): WORD index, BYTE subindex, BYTE node ID."""
-    return Frame(READ_OBJECT, struct.pack("<HBB", index, subindex, node_id))
+    return Frame(READ_OBJECT, OBJECT_ADDRESS.pack(index, subindex, node_id))
 
 
 def write_object_request(node_id: int, index: int, subindex: int, value: bytes) -> Frame:
@@ -74,8 +76,21 @@ def write_object_request(node_id: int, index: int, subindex: int, value: bytes) 
     if len(value) > 4:
         raise ProtocolError(f"WriteObject carries at most 4 data bytes, got {len(value)}")
     return Frame(
-        WRITE_OBJECT, struct.pack("<HBB", index, subindex, node_id) + value.ljust(4, b"\0")
+        WRITE_OBJECT, OBJECT_ADDRESS.pack(index, subindex, node_id) + value.ljust(4, b"\0")
     )
+
+
+def request_address(frame: Frame) -> tuple[int, int, int]:
+    """Index, subindex and node ID of a ReadObject or WriteObject request."""
+    if frame.opcode not in (READ_OBJECT, WRITE_OBJECT) or len(frame.data) < OBJECT_ADDRESS.size:
+        raise ProtocolError(f"frame with opcode 0x{frame.opcode:02X} addresses no object")
+    index, subindex, node_id = OBJECT_ADDRESS.unpack_from(frame.data)
+    return index, subindex, node_id
+
+
+def answer_frame(code: int, value: bytes = b"") -> Frame:
+    """An answer (0x00): the error-code DWORD, then (ReadObject only) the four value bytes."""
+    return Frame(ANSWER, code.to_bytes(4, "little") + value)
 
 
 def answer_data(frame: Frame, index: int, subindex: int) -> bytes:

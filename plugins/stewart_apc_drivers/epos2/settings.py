@@ -5,9 +5,6 @@ the interlock input, and the keys the runtime reads from the same table:
 ``watchdog_timeout``, ``cycle_hz``, ``stale_timeout``); :class:`Epos2Rs232Settings` and
 :class:`Epos2CanopenSettings` add their link. ``load_driver`` refuses a table that does
 not fit, naming the dotted path of the first bad key, before any drive is touched.
-
-:func:`positive`, :func:`integer` and :func:`text` are field checks for drivers whose
-tables are not schemas yet (the hexapod and load-cell drivers use them).
 """
 
 from dataclasses import dataclass

@@ -39,7 +39,7 @@ from scipy.integrate import solve_ivp
 
 from stewart_apc.model.description import load_platform
 from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES
-from stewart_apc.preload.problem import load_strategy
+from stewart_apc.preload.registry import load_strategy
 from stewart_apc.sim.ballscrew import BallscrewParams, ServoGains
 from stewart_apc.sim.calibration import calibrated_settings, calibration_path
 from stewart_apc.sim.experiment import (

@@ -25,7 +25,8 @@ from scipy.optimize import minimize
 from stewart_apc.dynamics.rigid import RigidModel
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.model.description import load_platform
-from stewart_apc.preload.problem import PreloadProblem, available_strategies, load_strategy
+from stewart_apc.preload.problem import PreloadProblem
+from stewart_apc.preload.registry import available_strategies, load_strategy
 
 FIRST_PARTY = ("interval", "incremental", "qp", "lp")
 

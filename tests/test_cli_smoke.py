@@ -19,7 +19,7 @@ from stewart_apc.cli import build_parser, main
 from stewart_apc.cli import common as cli_common
 from stewart_apc.cli.strategies import GROUP, installed_strategies, literal_summary
 from stewart_apc.model.description import available_presets
-from stewart_apc.preload.problem import available_strategies
+from stewart_apc.preload.registry import available_strategies
 
 # Small sizes: a 2 Hz optimisation (61 ticks), a 1/200 experiment, one load case to compare.
 BASE = {
@@ -197,7 +197,8 @@ def test_figures_and_series_are_written(tmp_path, capsys):
 
 def test_light_names_agree_with_the_modules_that_own_them():
     from stewart_apc.dynamics import MODELS
-    from stewart_apc.preload.problem import ENTRY_POINT_GROUP, SIGN_PATTERNS, describe_strategies
+    from stewart_apc.preload.problem import SIGN_PATTERNS
+    from stewart_apc.preload.registry import ENTRY_POINT_GROUP, describe_strategies
 
     assert cli_common.MODEL_NAMES == tuple(MODELS)
     assert cli_common.SIGN_PATTERNS == SIGN_PATTERNS

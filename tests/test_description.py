@@ -1,4 +1,5 @@
 import copy
+import dataclasses
 import os
 import tomllib
 
@@ -10,6 +11,7 @@ from stewart_apc.errors import InputError
 from stewart_apc.model.description import (
     URDF_DIR,
     available_presets,
+    check_limits,
     load_platform,
     platform_from_dict,
     platform_toml,
@@ -226,3 +228,33 @@ def test_two_redundant_legs_are_a_platform(table):
     table["redundant"]["platform_joints_mm"].append([100.0, 0.0, 136.5])
     two = platform_from_dict(table)
     assert two.n_redundant == 2 and two.strokes().shape == (8, 2)
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("threshold_N", 5000.0),
+        ("margin_N", 1990.0),
+        ("redundant_min_N", 5000.0),
+        ("initial_N", 5.0),
+        ("step_N", 0.0),
+        ("resolution_N", float("nan")),
+        ("redundant_sign", "sideways"),
+    ],
+)
+def test_limits_built_in_code_are_checked_as_the_file_is(table, upper, key, value):
+    bad = copy.deepcopy(table)
+    bad["limits"][key] = value
+    with pytest.raises(InputError) as from_file:
+        platform_from_dict(bad)
+    built = dataclasses.replace(upper.limits, **{key.removesuffix("_N"): value})
+    with pytest.raises(InputError) as in_code:
+        check_limits(built)
+    assert in_code.value.field == from_file.value.field.removesuffix("_N")
+    assert in_code.value.reason == from_file.value.reason.replace("_N", "")
+
+
+def test_a_margin_that_empties_the_safe_zone_is_named(table):
+    table["limits"]["margin_N"] = 1990.0
+    with pytest.raises(InputError, match=r"^limits.margin_N = 1990.0: the safe zone .* is empty"):
+        platform_from_dict(table)

@@ -7,7 +7,7 @@ import pytest
 
 from stewart_apc.cli import main
 from stewart_apc.model.trajectories import OPTIMISATION_CASES
-from stewart_apc.preload.problem import load_strategy
+from stewart_apc.preload.registry import load_strategy
 from stewart_apc.sim.force_tracking import leg_parameters, simulate_force_tracking
 
 

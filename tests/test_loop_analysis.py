@@ -28,7 +28,7 @@ from stewart_apc.control.redundant_leg import RIG_TABLE_5, TABLE_5, TABLE_6
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import load_platform
-from stewart_apc.preload.problem import load_strategy
+from stewart_apc.preload.registry import load_strategy
 from stewart_apc.runtime.simulated_rig import RedundantLegActuator
 from stewart_apc.sim.force_tracking import leg_parameters
 

@@ -9,7 +9,7 @@ from stewart_apc.cli import main
 from stewart_apc.errors import InputError
 from stewart_apc.model.environment import StiffEnvironment
 from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES, platform_trajectory
-from stewart_apc.preload.problem import load_strategy
+from stewart_apc.preload.registry import load_strategy
 from stewart_apc.sim.optimisation import simulate_optimisation
 from stewart_apc.timeseries import read_columns
 

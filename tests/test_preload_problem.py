@@ -8,16 +8,9 @@ import pytest
 from stewart_apc.dynamics.affine import AffineForces
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.errors import InputError
-from stewart_apc.preload.problem import (
-    PreloadProblem,
-    Status,
-    available_strategies,
-    describe_strategies,
-    load_strategy,
-    redundant_boxes,
-    redundant_ranges,
-    safe_margin,
-)
+from stewart_apc.preload.problem import PreloadProblem, Status
+from stewart_apc.preload.registry import available_strategies, describe_strategies, load_strategy
+from stewart_apc.preload.safe_zone import redundant_boxes, redundant_ranges, safe_margin
 
 
 @pytest.fixture

@@ -11,7 +11,8 @@ from stewart_apc_strategies.interval import safe_intervals, scalar_model
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import load_platform
-from stewart_apc.preload.problem import PreloadProblem, Status, load_strategy
+from stewart_apc.preload.problem import PreloadProblem, Status
+from stewart_apc.preload.registry import load_strategy
 
 PLATFORMS = {name: load_platform(name) for name in ("paper-upper", "paper-inner")}
 MODELS = {name: StaticModel(p) for name, p in PLATFORMS.items()}

@@ -15,7 +15,8 @@ import sys
 import numpy as np
 import pytest
 
-from stewart_apc.preload.problem import PreloadProblem, Status, available_strategies, load_strategy
+from stewart_apc.preload.problem import PreloadProblem, Status
+from stewart_apc.preload.registry import available_strategies, load_strategy
 
 DIST = "apc-fixed-preload"
 

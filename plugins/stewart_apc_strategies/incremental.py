@@ -25,13 +25,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from stewart_apc.preload.problem import (
-    PreloadProblem,
-    PreloadSolution,
-    Status,
-    Strategy,
-    safe_margin,
-)
+from stewart_apc.preload.problem import PreloadProblem, PreloadSolution, Status, Strategy
+from stewart_apc.preload.safe_zone import in_redundant_range, safe_margin
 from stewart_apc_strategies.interval import (
     Interval,
     fast_solution,
@@ -55,18 +50,15 @@ class IncrementalStrategy(Strategy):
         d = problem.limits.resolution
         p = float(problem.start[0])
 
-        def allowed(x: float) -> bool:
-            return any(lo <= x <= hi for lo, hi in problem.redundant_ranges)
-
         def safe(x: float) -> bool:
             forces = [ai + bi * x for ai, bi in zip(a, b, strict=True)]
-            return allowed(x) and safe_margin(forces, problem) >= 0
+            return in_redundant_range(x, problem) and safe_margin(forces, problem) >= 0
 
         def cost(x: float) -> float:
             return sum((ai + bi * x) ** 2 for ai, bi in zip(a, b, strict=True)) + x * x
 
         if safe(p):
-            candidates = [x for x in (p + d, p - d) if allowed(x)]
+            candidates = [x for x in (p + d, p - d) if in_redundant_range(x, problem)]
             x = p
             if candidates:
                 best = min(candidates, key=cost)

@@ -35,13 +35,8 @@ from numba import njit
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
-from stewart_apc.preload.problem import (
-    PreloadProblem,
-    PreloadSolution,
-    Status,
-    Strategy,
-    safe_margin,
-)
+from stewart_apc.preload.problem import PreloadProblem, PreloadSolution, Status, Strategy
+from stewart_apc.preload.safe_zone import redundant_violation, safe_margin
 
 Interval = tuple[float, float, float]
 """``(low, high, sigma)``: preloads in ``[low, high]`` keep every leg safe under ``sigma``."""
@@ -159,8 +154,7 @@ def fast_solution(
     margin = safe_margin(listed, problem)
     violation = 0.0
     if status is Status.INFEASIBLE:
-        outside = min(max(l - x, x - r, 0.0) for l, r in problem.redundant_ranges)
-        violation = max(-margin, outside)
+        violation = max(-margin, redundant_violation([x], problem))
     return PreloadSolution.of(
         np.array([x]),
         forces,

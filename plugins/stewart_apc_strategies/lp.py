@@ -8,8 +8,10 @@ In the scaled preload :math:`x = f_r / f_{max}`, per sign pattern :math:`\sigma`
 - ``objective="minmax"``: :math:`\min t` with :math:`\sigma f_i \le t`, the largest leg force.
 
 As in the QP, ``|f_r| >= r_min`` with both signs allowed is handled by solving on the hull
-and splitting into sign boxes only when the answer falls in the gap, and an empty safe set
-gives the preload of least maximum violation, :math:`\ell - t \le \sigma f_i \le u + t`.
+and splitting into sign boxes only when the answer falls in the gap
+(:func:`~stewart_apc.preload.sign_boxes.minimise_over_sign_boxes`), and an empty safe set
+gives the preload of least maximum violation, :math:`\ell - t \le \sigma f_i \le u + t`
+(:func:`~stewart_apc.preload.least_violation.least_violation`).
 """
 
 from __future__ import annotations
@@ -18,25 +20,19 @@ import math
 import os
 import sys
 import time
+from functools import partial
 
 import highspy
 import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
-from stewart_apc.preload.problem import (
-    PreloadProblem,
-    PreloadSolution,
-    Status,
-    Strategy,
-    inside_redundant_range,
-    redundant_boxes,
-    redundant_hull,
-    safe_zone_rows,
-)
+from stewart_apc.preload.least_violation import LinearProgram, least_violation
+from stewart_apc.preload.problem import PreloadProblem, PreloadSolution, Status, Strategy
+from stewart_apc.preload.safe_zone import redundant_hull, safe_zone_rows
+from stewart_apc.preload.sign_boxes import minimise_over_sign_boxes
 
 OBJECTIVES = ("total", "minmax")
-_GAP_TOL = 1e-9
 
 
 class LpStrategy(Strategy):
@@ -60,24 +56,19 @@ class LpStrategy(Strategy):
         if best is not None:
             return problem.solution(best * scale, Status.OPTIMAL, self.name, started, extras)
         feasible = window and self._minimise(problem, False) is not None
-        x = self._least_violation(problem, window)
+        x = least_violation(problem, window, self._run)
         status = Status.DANGER if feasible else Status.INFEASIBLE
         return problem.solution(x * scale, status, self.name, started, extras)
 
     def _minimise(self, problem: PreloadProblem, window: bool) -> FloatArray | None:
-        scale = problem.limits.max_force
         hull = redundant_hull(problem, window)
         if hull is None:
             return None
         best, best_value = None, math.inf
         for sigma in problem.patterns:
-            x, value = self._pattern(problem, sigma, hull[0] / scale, hull[1] / scale)
-            if x is not None and not inside_redundant_range(x * scale, problem, _GAP_TOL * scale):
-                split = [
-                    self._pattern(problem, sigma, lb / scale, ub / scale)
-                    for lb, ub in redundant_boxes(problem, window)
-                ]
-                x, value = min(split, key=lambda r: r[1], default=(None, math.inf))
+            x, value = minimise_over_sign_boxes(
+                problem, window, hull, partial(self._pattern, problem, sigma)
+            )
             if x is not None and value < best_value:
                 best, best_value = x, value
         return best
@@ -104,40 +95,14 @@ class LpStrategy(Strategy):
             rows = np.block([[G, np.zeros((len(G), 1))], [sB, -np.ones((6, 1))]])
             rhs = np.concatenate([h, -sa])
             offset = 0.0
-        z = self._run(cost, lower, upper, rows, rhs)
+        z = self._run(LinearProgram(cost, rows, rhs, lower, upper))
         if z is None:
             return None, math.inf
         return z[:m], float(cost @ z) + offset
 
-    def _least_violation(self, problem: PreloadProblem, window: bool) -> FloatArray:
-        scale = problem.limits.max_force
-        m = problem.m
-        boxes = redundant_boxes(problem, window) or redundant_boxes(problem, False)
-        cost = np.append(np.zeros(m), 1.0)
-        best, best_t = None, math.inf
-        for sigma in problem.patterns:
-            G, h = safe_zone_rows(problem, sigma, scale)
-            rows = np.hstack([G, -np.ones((len(G), 1))])
-            for lb, ub in boxes:
-                z = self._run(
-                    cost, np.append(lb / scale, -np.inf), np.append(ub / scale, np.inf), rows, h
-                )
-                if z is not None and z[-1] < best_t:
-                    best, best_t = z[:m], z[-1]
-        if best is None:
-            lb, ub = boxes[0]
-            best = np.clip(problem.start, lb, ub) / scale
-        return best
-
-    def _run(
-        self,
-        cost: FloatArray,
-        lower: FloatArray,
-        upper: FloatArray,
-        rows: FloatArray,
-        rhs: FloatArray,
-    ) -> FloatArray | None:
-        """``min cost . z`` s.t. ``rows z <= rhs``, ``lower <= z <= upper``; None if infeasible."""
+    def _run(self, lp: LinearProgram) -> FloatArray | None:
+        """``lp`` through HiGHS; None if infeasible."""
+        cost, rows, rhs, lower, upper = lp
         h = self._highs
         h.clearModel()
         inf = h.inf

@@ -13,12 +13,15 @@ with :math:`a, p, \ell, u` scaled alike, :math:`w` the smoothing weight on
 :math:`\|f_r - f_r(k-1)\|^2` and the box the redundant range (and the step window when the
 step limit is on). ``|f_r| >= r_min`` with both signs allowed is not convex: the QP is solved
 on the hull first, and split into the :math:`2^m` sign boxes only when its answer falls in the
-gap. With ``sign="auto"`` both patterns are solved and the cheaper kept; the second is skipped
-when a closed-form lower bound on its cost (the cost minimised over each of its constraints
-alone, a half-space) already exceeds the first's optimum.
+gap (:func:`~stewart_apc.preload.sign_boxes.minimise_over_sign_boxes`). With ``sign="auto"``
+both patterns are solved and the cheaper kept; the second is skipped when a closed-form lower
+bound on its cost (the cost minimised over each of its constraints alone, a half-space)
+already exceeds the first's optimum.
 
 With no safe preload, the least violating one minimises the largest violation :math:`t`:
-:math:`\ell - t \le \sigma (a + B x) \le u + t`, an LP solved by the same backend.
+:math:`\ell - t \le \sigma (a + B x) \le u + t`
+(:func:`~stewart_apc.preload.least_violation.least_violation`), an LP solved by the same
+backend.
 """
 
 from __future__ import annotations
@@ -35,19 +38,10 @@ from numba import njit
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
-from stewart_apc.preload.problem import (
-    PreloadProblem,
-    PreloadSolution,
-    Status,
-    Strategy,
-    inside_redundant_range,
-    redundant_boxes,
-    redundant_hull,
-    safe_zone_rows,
-)
-
-# Scaled units: 1e-9 of max_force is micro-newtons, far below any force of interest.
-_GAP_TOL = 1e-9
+from stewart_apc.preload.least_violation import LinearProgram, least_violation
+from stewart_apc.preload.problem import PreloadProblem, PreloadSolution, Status, Strategy
+from stewart_apc.preload.safe_zone import redundant_hull
+from stewart_apc.preload.sign_boxes import minimise_over_sign_boxes
 
 # A constraint matrix as the backend takes it: dense, or sparse for the sparse solvers.
 Matrix: TypeAlias = FloatArray | sp.csc_matrix
@@ -91,7 +85,7 @@ class QpStrategy(Strategy):
         if best is not None:
             return problem.solution(best * scale, Status.OPTIMAL, self.name, started)
         feasible = window and self._minimise(problem, H, q, False) is not None
-        x = self._least_violation(problem, window)
+        x = least_violation(problem, window, self._linear)
         status = Status.DANGER if feasible else Status.INFEASIBLE
         return problem.solution(x * scale, status, self.name, started)
 
@@ -103,13 +97,11 @@ class QpStrategy(Strategy):
         hull = redundant_hull(problem, window)
         if hull is None:
             return None
-        lb, ub = hull[0] / scale, hull[1] / scale
         P = self._matrix(2.0 * H)
         q2 = 2.0 * q
         # The pattern the load already leans towards first; the other only if its lower bound
         # can beat the first's optimum (one QP per tick in the common case).
         lean = 1.0 if problem.a.sum() >= 0.0 else -1.0
-        boxes: list[tuple[FloatArray, FloatArray]] | None = None
         best, best_cost = None, math.inf
         for sigma in sorted(problem.patterns, key=lambda s: -s * lean):
             G, h = self._safe_zone(problem, sigma, scale)
@@ -118,16 +110,16 @@ class QpStrategy(Strategy):
                 and _lower_bound(H, q, self._columns(G)[:, :12].T, h[:12]) >= best_cost
             ):
                 continue
-            x = self._qp(P, q2, G, h, lb, ub)
-            if x is not None and not inside_redundant_range(x * scale, problem, _GAP_TOL * scale):
-                boxes = boxes or redundant_boxes(problem, window)
-                tried = [self._qp(P, q2, G, h, bl / scale, bu / scale) for bl, bu in boxes]
-                found = [s for s in tried if s is not None]
-                x = min(found, key=lambda s: _cost(H, q, s)) if found else None
-            if x is not None:
-                cost = _cost(H, q, x)
-                if cost < best_cost:
-                    best, best_cost = x, cost
+
+            def on_box(
+                lb: FloatArray, ub: FloatArray, G: Matrix = G, h: FloatArray = h
+            ) -> tuple[FloatArray | None, float]:
+                x = self._qp(P, q2, G, h, lb, ub)
+                return x, math.inf if x is None else _cost(H, q, x)
+
+            x, cost = minimise_over_sign_boxes(problem, window, hull, on_box)
+            if x is not None and cost < best_cost:
+                best, best_cost = x, cost
         return best
 
     def _qp(
@@ -175,34 +167,16 @@ class QpStrategy(Strategy):
             identity = self._identities[m] = (1.0 + self.smoothing) * np.eye(m)
         return identity
 
-    def _least_violation(self, problem: PreloadProblem, window: bool) -> FloatArray:
-        """Minimise the largest violation ``t`` over the patterns and sign boxes (an LP)."""
-        scale = problem.limits.max_force
-        boxes = redundant_boxes(problem, window) or redundant_boxes(problem, False)
-        m = problem.m
-        best, best_t = None, math.inf
-        for sigma in problem.patterns:
-            G, h = safe_zone_rows(problem, sigma, scale)
-            G = np.hstack([G, -np.ones((len(G), 1))])
-            for lb, ub in boxes:
-                Gb = np.vstack(
-                    [
-                        G,
-                        np.hstack([np.eye(m), np.zeros((m, 1))]),
-                        np.hstack([-np.eye(m), np.zeros((m, 1))]),
-                    ]
-                )
-                hb = np.concatenate([h, ub / scale, -lb / scale])
-                c = np.zeros(m + 1)
-                c[-1] = 1.0
-                P = np.zeros((m + 1, m + 1))
-                x = self._run(qpsolvers.Problem(self._matrix(P), c, self._matrix(Gb), hb))
-                if x is not None and x[-1] < best_t:
-                    best, best_t = x[:m], x[-1]
-        if best is None:
-            lb, ub = boxes[0]
-            best = np.clip(problem.start, lb, ub) / scale
-        return best
+    def _linear(self, lp: LinearProgram) -> FloatArray | None:
+        """An LP through the QP backend (zero Hessian), its finite bounds as rows as in
+        :meth:`_qp`."""
+        n = len(lp.cost)
+        eye = np.eye(n)
+        up, down = np.isfinite(lp.upper), np.isfinite(lp.lower)
+        G = np.vstack([lp.rows, eye[up], -eye[down]])
+        h = np.concatenate([lp.rhs, lp.upper[up], -lp.lower[down]])
+        P = np.zeros((n, n))
+        return self._run(qpsolvers.Problem(self._matrix(P), lp.cost, self._matrix(G), h))
 
     def _run(self, qp: qpsolvers.Problem) -> FloatArray | None:
         # Backends warn on infeasible problems; infeasibility is an expected answer here.

@@ -47,7 +47,7 @@ def register(sub: Subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from rich.table import Table
 
-    from stewart_apc.preload.problem import available_strategies
+    from stewart_apc.preload.registry import available_strategies
     from stewart_apc.sim.comparison import compare_strategies, rows_as_dicts
 
     platform = platform_from_args(args)

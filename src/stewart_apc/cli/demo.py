@@ -60,7 +60,7 @@ def efficiency(console: Console, platforms: list[Platform], out: Path) -> None:
 
 def optimisation(console: Console, platform: Platform, out: Path) -> None:
     """Sections 4.2 and 4.3: the x-shear case (Fig. 10) and its force tracking (Fig. 12)."""
-    from stewart_apc.preload.problem import load_strategy
+    from stewart_apc.preload.registry import load_strategy
     from stewart_apc.sim.force_tracking import simulate_force_tracking
     from stewart_apc.sim.optimisation import simulate_optimisation
     from stewart_apc.sim.plots import plot_force_tracking, plot_optimisation

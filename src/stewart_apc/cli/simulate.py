@@ -102,7 +102,7 @@ def write_series(columns: Columns, path: Path) -> None:
 
 
 def strategy_from_args(args: argparse.Namespace) -> Strategy:
-    from stewart_apc.preload.problem import load_strategy
+    from stewart_apc.preload.registry import load_strategy
 
     return load_strategy(args.strategy, **parse_options(args.strategy_option))
 

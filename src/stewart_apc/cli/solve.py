@@ -76,7 +76,8 @@ def register(sub: Subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from stewart_apc.dynamics import make_model
-    from stewart_apc.preload.problem import PreloadProblem, load_strategy
+    from stewart_apc.preload.problem import PreloadProblem
+    from stewart_apc.preload.registry import load_strategy
 
     platform = platform_from_args(args)
     pose = (

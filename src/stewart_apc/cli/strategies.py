@@ -3,7 +3,9 @@
 Listing them imports none of them: a strategy module pulls in its solver (numba, HiGHS,
 qpsolvers), and the list needs only each class's ``summary``, read from the module's
 source when it is a literal there. A strategy whose summary is not (inherited, computed)
-is loaded and asked, through :func:`stewart_apc.preload.problem.describe_strategies`.
+is loaded and asked, through :func:`stewart_apc.preload.registry.describe_strategies`. The
+entry points are read by the one plugin loader (:mod:`stewart_apc.plugins`), which imports
+no plugin and no SciPy.
 """
 
 from __future__ import annotations
@@ -12,12 +14,13 @@ import argparse
 import ast
 import importlib.util
 from dataclasses import dataclass
-from importlib.metadata import EntryPoint, entry_points
+from importlib.metadata import EntryPoint
 
 from stewart_apc.cli import example_epilog
 from stewart_apc.cli.common import Subparsers, console, print_json
+from stewart_apc.plugins import distribution_name, plugin_entry_points
 
-# stewart_apc.preload.problem.ENTRY_POINT_GROUP, which imports SciPy; a test checks they agree
+# stewart_apc.preload.registry.ENTRY_POINT_GROUP, which imports SciPy; a test checks they agree
 GROUP = "stewart_apc.strategies"
 
 
@@ -71,20 +74,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def installed_strategies() -> list[Listed]:
-    """What :func:`stewart_apc.preload.problem.describe_strategies` returns, in the same order,
-    without importing a strategy whose summary its source states."""
-    eps: dict[str, list[EntryPoint]] = {}
-    for ep in entry_points(group=GROUP):
-        if all(e.value != ep.value for e in eps.get(ep.name, [])):
-            eps.setdefault(ep.name, []).append(ep)
+    """What :func:`stewart_apc.preload.registry.describe_strategies` returns, in the same
+    order, without importing a strategy whose summary its source states."""
     out = []
-    for name, found in sorted(eps.items()):
-        for ep in found:
+    for name, points in plugin_entry_points(GROUP).items():
+        for ep in points:
             summary = literal_summary(ep)
             if summary is None:
                 return _described()
-            dist = ep.dist.metadata["Name"] if ep.dist is not None else "?"
-            out.append(Listed(name, summary, dist, ep.value))
+            out.append(Listed(name, summary, distribution_name(ep), ep.value))
     return out
 
 
@@ -127,6 +125,6 @@ def literal_summary(ep: EntryPoint) -> str | None:
 
 
 def _described() -> list[Listed]:
-    from stewart_apc.preload.problem import describe_strategies
+    from stewart_apc.preload.registry import describe_strategies
 
     return [Listed(s.name, s.summary, s.distribution, s.target) for s in describe_strategies()]

@@ -30,14 +30,8 @@ from stewart_apc.control.force_control import ForceController
 from stewart_apc.control.redundant_leg import RedundantLegParams
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import ActuatorLimits
-from stewart_apc.preload.problem import (
-    PreloadProblem,
-    PreloadSolution,
-    Status,
-    Strategy,
-    inside_redundant_range,
-    safe_margin,
-)
+from stewart_apc.preload.problem import PreloadProblem, PreloadSolution, Status, Strategy
+from stewart_apc.preload.safe_zone import inside_redundant_range, safe_margin
 
 if TYPE_CHECKING:  # the models' package loads Pinocchio; a tick only calls one it is given
     from stewart_apc.dynamics import DynamicsModel

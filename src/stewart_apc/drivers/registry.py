@@ -2,23 +2,24 @@
 
 A rig TOML names each driver; the runtime turns that table into a driver with
 ``load_driver(table["driver"], table)``. First-party and third-party drivers register the
-same way, so installing a distribution is all it takes to add one.
+same way, so installing a distribution is all it takes to add one; names are resolved by the
+one plugin loader (:mod:`stewart_apc.plugins`), which refuses a name several distributions
+declare.
 """
 
 from collections.abc import Mapping
-from importlib.metadata import EntryPoint, entry_points
 from typing import Any
 
 from stewart_apc.config import validate
 from stewart_apc.drivers.base import Driver
-from stewart_apc.errors import InputError
+from stewart_apc.plugins import load_plugin, plugin_names
 
 GROUP = "stewart_apc.drivers"
 
 
 def available_drivers() -> tuple[str, ...]:
     """Names of the installed drivers, sorted."""
-    return tuple(sorted(point.name for point in _entry_points()))
+    return tuple(plugin_names(GROUP))
 
 
 def load_driver(name: str, config: Mapping[str, Any], path: str = "driver") -> Driver[Any, Any]:
@@ -48,15 +49,5 @@ def check_settings(
 
 def driver_class(name: str) -> type[Driver[Any, Any]]:
     """The class registered as ``name``; :class:`InputError` lists the installed ones."""
-    points = {point.name: point for point in _entry_points()}
-    if name not in points:
-        installed = ", ".join(sorted(points)) or "none"
-        raise InputError("driver", name, f"unknown driver; installed: {installed}")
-    factory = points[name].load()
-    if not (isinstance(factory, type) and issubclass(factory, Driver)):
-        raise InputError("driver", name, f"entry point {points[name].value} is not a Driver")
+    factory: type[Driver[Any, Any]] = load_plugin(GROUP, name, "driver", Driver)
     return factory
-
-
-def _entry_points() -> list[EntryPoint]:
-    return list(entry_points(group=GROUP))

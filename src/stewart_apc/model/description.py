@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Annotated, Any, Literal, get_args
 
@@ -490,45 +490,79 @@ def _leg(table: LegTable) -> LegInertia:
     )
 
 
+# ActuatorLimits field -> its key in a platform TOML's [limits] table (threshold -> threshold_N).
+_LIMIT_KEYS = {key.removesuffix("_N"): key for key in LimitsTable.model_fields}
+
+
+def check_limits(limits: ActuatorLimits) -> None:
+    """Limits built in code, checked as a platform TOML's ``[limits]`` table is: each value
+    against :class:`LimitsTable`, then across values (:func:`_check_limit_relations`).
+    Errors name the :class:`ActuatorLimits` field (``limits.threshold``)."""
+    try:
+        _check_limits_once(limits)
+    except TypeError:
+        # A field that cannot be hashed is no number: the uncached check names it.
+        _check_built_limits(limits)
+
+
+@lru_cache(maxsize=16)
+def _check_limits_once(limits: ActuatorLimits) -> None:
+    # A preload problem is built every control tick, nearly always with the same limits:
+    # the schema's check costs more than the interval strategy's whole solve.
+    _check_built_limits(limits)
+
+
+def _check_built_limits(limits: ActuatorLimits) -> None:
+    table = {key: getattr(limits, name) for name, key in _LIMIT_KEYS.items()}
+    try:
+        validate(LimitsTable, table, "limits")
+    except InputError as error:
+        name = error.field.removeprefix("limits.").removesuffix("_N")
+        raise InputError(f"limits.{name}", error.value, error.reason) from None
+    _check_limit_relations(limits, lambda name: name)
+
+
 def _limits(table: LimitsTable) -> ActuatorLimits:
-    lim = ActuatorLimits(
-        threshold=table.threshold_N,
-        max_force=table.max_force_N,
-        redundant_min=table.redundant_min_N,
-        redundant_max=table.redundant_max_N,
-        redundant_sign=table.redundant_sign,
-        margin=table.margin_N,
-        resolution=table.resolution_N,
-        step=table.step_N,
-        initial=table.initial_N,
-    )
+    lim = ActuatorLimits(**{name: getattr(table, key) for name, key in _LIMIT_KEYS.items()})
+    _check_limit_relations(lim, _LIMIT_KEYS.__getitem__)
+    return lim
+
+
+def _check_limit_relations(lim: ActuatorLimits, key: Callable[[str], str]) -> None:
+    """What no single value shows: a non-empty safe zone (Eq. 18) and redundant range, and an
+    initial preload inside that range with an allowed sign; ``key`` names a field in errors."""
     if lim.threshold + lim.margin >= lim.max_force - lim.margin:
+        # The threshold when it alone reaches the payload limit, else the margin.
+        culprit = "threshold" if lim.threshold >= lim.max_force else "margin"
+        others = [name for name in ("threshold", "max_force", "margin") if name != culprit]
         raise InputError(
-            "limits.threshold_N",
-            lim.threshold,
-            f"the safe zone [threshold + margin, max_force - margin] is empty "
-            f"(max_force_N = {lim.max_force}, margin_N = {lim.margin})",
+            f"limits.{key(culprit)}",
+            getattr(lim, culprit),
+            "the safe zone [threshold + margin, max_force - margin] is empty ("
+            + ", ".join(f"{key(name)} = {getattr(lim, name)}" for name in others)
+            + ")",
         )
     if lim.redundant_min >= lim.redundant_max:
         raise InputError(
-            "limits.redundant_min_N",
+            f"limits.{key('redundant_min')}",
             lim.redundant_min,
-            f"must be below redundant_max_N = {lim.redundant_max}",
+            f"must be below {key('redundant_max')} = {lim.redundant_max}",
         )
     if not lim.redundant_min <= abs(lim.initial) <= lim.redundant_max:
         raise InputError(
-            "limits.initial_N",
+            f"limits.{key('initial')}",
             lim.initial,
-            f"|initial_N| must lie in [redundant_min_N, redundant_max_N] = "
+            f"|{key('initial')}| must lie in [{key('redundant_min')}, {key('redundant_max')}] = "
             f"[{lim.redundant_min}, {lim.redundant_max}]",
         )
     if (lim.redundant_sign == "compression" and lim.initial < 0) or (
         lim.redundant_sign == "tension" and lim.initial > 0
     ):
         raise InputError(
-            "limits.initial_N", lim.initial, f"contradicts redundant_sign = {lim.redundant_sign!r}"
+            f"limits.{key('initial')}",
+            lim.initial,
+            f"contradicts redundant_sign = {lim.redundant_sign!r}",
         )
-    return lim
 
 
 def _check_joints(name: str, points: FloatArray) -> None:

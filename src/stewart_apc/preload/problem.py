@@ -1,4 +1,4 @@
-r"""The preload optimisation problem of Eqs. 16-18, its solution and the strategy registry.
+r"""The preload optimisation problem of Eqs. 16-18, its solution and the strategy interface.
 
 A strategy never sees the robot: it gets the affine leg-force model of Eq. 15,
 
@@ -16,8 +16,11 @@ legs in compression or all six in tension), tightened to the safe zone of Eq. 18
 .. math:: f_{bt} + f_{sm} \le \sigma f_i \le f_{max} - f_{sm}, \quad i = 1..6, \quad (18)
 
 and the redundant actuator's own range :math:`r_{min} \le |f_{r,j}| \le r_{max}` with the
-signs it may take. Strategies are plugins: any distribution that declares an entry point in
-the ``stewart_apc.strategies`` group appears in :func:`available_strategies`.
+signs it may take. Strategies implement :class:`Strategy` and are plugins
+(:mod:`stewart_apc.preload.registry`); the helpers they share test the safe zone
+(:mod:`~stewart_apc.preload.safe_zone`), split the redundant range at its sign gap
+(:mod:`~stewart_apc.preload.sign_boxes`) and find the least violating preload
+(:mod:`~stewart_apc.preload.least_violation`).
 """
 
 from __future__ import annotations
@@ -27,7 +30,6 @@ import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from importlib.metadata import EntryPoint, entry_points
 from typing import Any, ClassVar
 
 import numpy as np
@@ -35,9 +37,9 @@ import numpy as np
 from stewart_apc.arrays import FloatArray
 from stewart_apc.dynamics.affine import AffineForces
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import SIGNS, ActuatorLimits
+from stewart_apc.model.description import ActuatorLimits, check_limits
+from stewart_apc.preload.safe_zone import redundant_ranges, redundant_violation, safe_margin
 
-ENTRY_POINT_GROUP = "stewart_apc.strategies"
 SIGN_PATTERNS = ("auto", "compression", "tension")
 
 
@@ -65,7 +67,10 @@ class PreloadProblem:
     or ``"tension"`` one. ``previous`` is last tick's preload (``None`` before the first
     tick: strategies then start from ``limits.initial``). ``step_limit`` bounds
     ``|f_r - previous|`` by ``limits.step`` when true; ``None`` leaves it to the strategy's
-    own default (:attr:`Strategy.step_limit_default`).
+    own default (:attr:`Strategy.step_limit_default`). :meth:`solution` evaluates the cost of
+    Eq. 16 and the margin of Eq. 18 of a preload.
+
+    :implements: Eqs. 16, 17
     """
 
     a: FloatArray
@@ -95,7 +100,7 @@ class PreloadProblem:
             raise InputError("sign", self.sign, f"must be one of {', '.join(SIGN_PATTERNS)}")
         if self.step_limit not in (None, True, False):
             raise InputError("step_limit", self.step_limit, "must be true, false or None")
-        _check_limits(self.limits)
+        check_limits(self.limits)
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "previous", previous)
@@ -230,99 +235,6 @@ class PreloadSolution:
         return self.status is Status.OPTIMAL or self.status is Status.SAFE
 
 
-def redundant_ranges(limits: ActuatorLimits) -> tuple[tuple[float, float], ...]:
-    """The intervals one redundant preload may take: ``[r_min, r_max]`` for compression,
-    ``[-r_max, -r_min]`` for tension, both when ``redundant_sign`` is ``"both"``."""
-    lo, hi = limits.redundant_min, limits.redundant_max
-    if limits.redundant_sign == "compression":
-        return ((lo, hi),)
-    if limits.redundant_sign == "tension":
-        return ((-hi, -lo),)
-    return ((-hi, -lo), (lo, hi))
-
-
-def safe_margin(forces: list[float], problem: PreloadProblem) -> float:
-    r"""The signed distance of the leg forces to the boundary of the safe zone (Eq. 18),
-
-    .. math:: \max_\sigma \min_i \min(\sigma f_i - (f_{bt} + f_{sm}),
-              (f_{max} - f_{sm}) - \sigma f_i),
-
-    over the sign patterns the problem allows; only the extreme forces matter."""
-    lo, hi = problem.safe_bounds
-    f_min, f_max = min(forces), max(forces)
-    best = -math.inf
-    for sigma in problem.patterns:
-        if sigma > 0.0:
-            worst = min(f_min - lo, hi - f_max)
-        else:
-            worst = min(-f_max - lo, hi + f_min)
-        if worst > best:
-            best = worst
-    return best
-
-
-def redundant_violation(preload: FloatArray, problem: PreloadProblem) -> float:
-    """How far (N) a preload lies outside the redundant actuator's allowed range."""
-    worst = 0.0
-    for x in np.asarray(preload, dtype=float).tolist():
-        gap = min(max(lo - x, x - hi, 0.0) for lo, hi in problem.redundant_ranges)
-        worst = max(worst, gap)
-    return worst
-
-
-def safe_zone_rows(
-    problem: PreloadProblem, sigma: float, scale: float
-) -> tuple[FloatArray, FloatArray]:
-    r"""Eq. 18 under pattern ``sigma`` as :math:`G x \le h` (12 rows) in the scaled preload
-    :math:`x = f_r / s`: :math:`-\sigma B x \le (\sigma a - \ell)/s` and
-    :math:`\sigma B x \le (u - \sigma a)/s`."""
-    lo, hi = problem.safe_bounds
-    sB = sigma * problem.B
-    sa = sigma * problem.a
-    return np.vstack([-sB, sB]), np.concatenate([sa - lo, hi - sa]) / scale
-
-
-def redundant_boxes(problem: PreloadProblem, window: bool) -> list[tuple[FloatArray, FloatArray]]:
-    """The allowed preloads as boxes ``(lower, upper)``: one per sign combination of the m
-    redundant legs (``2^m`` when they may take both signs), each cut to the step window
-    ``|f_r - previous| <= step`` when ``window``; boxes the window misses are dropped."""
-    m = problem.m
-    boxes = [(np.empty(0), np.empty(0))]
-    for _ in range(m):
-        boxes = [
-            (np.append(lb, lo), np.append(ub, hi))
-            for lb, ub in boxes
-            for lo, hi in problem.redundant_ranges
-        ]
-    if window:
-        start, step = problem.start, problem.limits.step
-        boxes = [(np.maximum(lb, start - step), np.minimum(ub, start + step)) for lb, ub in boxes]
-        boxes = [(lb, ub) for lb, ub in boxes if np.all(lb <= ub)]
-    return boxes
-
-
-def redundant_hull(problem: PreloadProblem, window: bool) -> tuple[FloatArray, FloatArray] | None:
-    """The smallest box holding every allowed preload (cut to the step window when
-    ``window``); ``None`` when the window misses the redundant range."""
-    lo = min(r[0] for r in problem.redundant_ranges)
-    hi = max(r[1] for r in problem.redundant_ranges)
-    lb, ub = np.full(problem.m, lo), np.full(problem.m, hi)
-    if window:
-        start, step = problem.start, problem.limits.step
-        lb, ub = np.maximum(lb, start - step), np.minimum(ub, start + step)
-        if np.any(lb > ub):
-            return None
-    return lb, ub
-
-
-def inside_redundant_range(preload: FloatArray, problem: PreloadProblem, tol: float) -> bool:
-    """Whether every component lies in one of the redundant ranges (to ``tol``)."""
-    return all(
-        any(lo - tol <= x <= hi + tol for lo, hi in problem.redundant_ranges)
-        for x in np.asarray(preload).tolist()
-    )
-
-
 class Strategy(ABC):
     """A preload strategy: ``PreloadProblem`` in, ``PreloadSolution`` out.
 
@@ -340,74 +252,6 @@ class Strategy(ABC):
         """The preload for one tick."""
 
 
-@dataclass(frozen=True)
-class StrategyInfo:
-    """One installed strategy: entry-point name, summary line and providing distribution."""
-
-    name: str
-    summary: str
-    distribution: str
-    target: str
-
-
-def available_strategies() -> list[str]:
-    """Names of the installed strategies (entry points in ``stewart_apc.strategies``)."""
-    return sorted(_entry_points())
-
-
-def describe_strategies() -> list[StrategyInfo]:
-    """Every installed strategy with its summary and the distribution that provides it."""
-    out = []
-    for name, eps in sorted(_entry_points().items()):
-        for ep in eps:
-            cls = _load_class(name, ep)
-            out.append(StrategyInfo(name, cls.summary, _distribution(ep), ep.value))
-    return out
-
-
-def load_strategy(name: str, **options: Any) -> Strategy:
-    """An instance of the installed strategy ``name`` built with ``options``."""
-    found = _entry_points()
-    if name not in found:
-        raise InputError(
-            "strategy",
-            name,
-            f"unknown strategy; installed: {', '.join(sorted(found)) or 'none'}",
-        )
-    eps = found[name]
-    if len(eps) > 1:
-        raise InputError(
-            "strategy",
-            name,
-            "provided by several distributions: " + ", ".join(_distribution(e) for e in eps),
-        )
-    cls = _load_class(name, eps[0])
-    try:
-        return cls(**options)
-    except TypeError as exc:
-        raise InputError("strategy_option", options, f"{name}: {exc}") from None
-
-
-def _entry_points() -> dict[str, list[EntryPoint]]:
-    found: dict[str, list[EntryPoint]] = {}
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        if all(e.value != ep.value for e in found.get(ep.name, [])):
-            found.setdefault(ep.name, []).append(ep)
-    return found
-
-
-def _load_class(name: str, ep: EntryPoint) -> type[Strategy]:
-    cls = ep.load()
-    if not (isinstance(cls, type) and issubclass(cls, Strategy)):
-        raise InputError("strategy", name, f"entry point {ep.value} is not a Strategy subclass")
-    return cls
-
-
-def _distribution(ep: EntryPoint) -> str:
-    dist = ep.dist
-    return dist.metadata["Name"] if dist is not None else "?"
-
-
 _PATTERNS = {"auto": (1.0, -1.0), "compression": (1.0,), "tension": (-1.0,)}
 
 
@@ -420,48 +264,3 @@ def _finite_array(value: Any, name: str) -> FloatArray:
         raise InputError(name, arr.tolist(), "must be finite (found NaN or inf)")
     arr.flags.writeable = False
     return arr
-
-
-def _check_limits(lim: ActuatorLimits) -> None:
-    """Limits built in code skip the TOML reader's checks; contradictions are caught here."""
-    for key in (
-        "threshold",
-        "max_force",
-        "redundant_min",
-        "redundant_max",
-        "margin",
-        "resolution",
-        "step",
-        "initial",
-    ):
-        value = getattr(lim, key)
-        if not isinstance(value, int | float) or not math.isfinite(value):
-            raise InputError(f"limits.{key}", value, "must be a finite number")
-    if lim.threshold <= 0 or lim.threshold >= lim.max_force:
-        raise InputError(
-            "limits.threshold",
-            lim.threshold,
-            f"must be positive and below limits.max_force = {lim.max_force}",
-        )
-    if lim.margin < 0 or lim.threshold + lim.margin >= lim.max_force - lim.margin:
-        raise InputError(
-            "limits.margin",
-            lim.margin,
-            f"the safe zone [threshold + margin, max_force - margin] = "
-            f"[{lim.threshold + lim.margin}, {lim.max_force - lim.margin}] is empty",
-        )
-    if lim.redundant_min < 0 or lim.redundant_min >= lim.redundant_max:
-        raise InputError(
-            "limits.redundant_min",
-            lim.redundant_min,
-            f"the redundant range [redundant_min, redundant_max] = "
-            f"[{lim.redundant_min}, {lim.redundant_max}] is empty",
-        )
-    if lim.redundant_sign not in SIGNS:
-        raise InputError(
-            "limits.redundant_sign", lim.redundant_sign, f"must be one of {', '.join(SIGNS)}"
-        )
-    if lim.resolution <= 0:
-        raise InputError("limits.resolution", lim.resolution, "must be positive")
-    if lim.step <= 0:
-        raise InputError("limits.step", lim.step, "must be positive")

@@ -42,7 +42,9 @@ from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
 from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.model.trajectories import platform_trajectory
-from stewart_apc.preload.problem import Status, load_strategy, redundant_ranges
+from stewart_apc.preload.problem import Status
+from stewart_apc.preload.registry import load_strategy
+from stewart_apc.preload.safe_zone import redundant_ranges
 from stewart_apc.runtime.backlash_guard import (
     BacklashFault,
     BacklashGuard,

@@ -47,7 +47,7 @@ from stewart_apc.model.trajectories import (
     LoadCase,
     case_named,
 )
-from stewart_apc.preload.problem import load_strategy
+from stewart_apc.preload.registry import load_strategy
 
 ROLES = ("hexapod", "redundant_leg", "load_cell")
 CASE_SETS = {"optimisation": OPTIMISATION_CASES, "experiment": EXPERIMENT_CASES}

@@ -15,7 +15,7 @@ import numpy as np
 
 from stewart_apc.model.description import Platform
 from stewart_apc.model.trajectories import OPTIMISATION_CASES
-from stewart_apc.preload.problem import load_strategy
+from stewart_apc.preload.registry import load_strategy
 from stewart_apc.sim.optimisation import OptimisationRun, simulate_optimisation
 
 

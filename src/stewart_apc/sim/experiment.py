@@ -83,7 +83,8 @@ from stewart_apc.model.pose import DEG
 from stewart_apc.model.trajectories import LoadCase, platform_trajectory
 from stewart_apc.model.urdf import write_urdf
 from stewart_apc.preload.efficiency import preload_ratios
-from stewart_apc.preload.problem import PreloadProblem, Strategy, load_strategy
+from stewart_apc.preload.problem import PreloadProblem, Strategy
+from stewart_apc.preload.registry import load_strategy
 from stewart_apc.sim.ballscrew import (
     INNER_I,
     L_LINEAR_PHASE,

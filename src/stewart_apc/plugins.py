@@ -1,0 +1,72 @@
+"""Plugins by entry point: the one loader of every group (strategies, drivers, rig simulators).
+
+A plugin is a name in an entry-point group, pointing at an object (``module:attr``). One
+policy for every group: the same name declared twice with the same target (a distribution
+seen twice on the path) counts once; declared with different targets, by several
+distributions, it is listed with each and refused when loaded, with an :class:`InputError`
+naming the distributions, since neither can be said to win. Listing imports no plugin, and
+this module imports only the standard library and :mod:`stewart_apc.errors`, so the CLI can
+list what is installed without importing a solver.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import EntryPoint, entry_points
+from typing import Any
+
+from stewart_apc.errors import InputError
+
+
+def plugin_entry_points(group: str) -> dict[str, tuple[EntryPoint, ...]]:
+    """Every name declared in ``group``, sorted, with its entry points: one per distinct
+    target, so more than one means several distributions claim the name."""
+    found: dict[str, list[EntryPoint]] = {}
+    for point in entry_points(group=group):
+        same_name = found.setdefault(point.name, [])
+        if all(other.value != point.value for other in same_name):
+            same_name.append(point)
+    return {name: tuple(found[name]) for name in sorted(found)}
+
+
+def plugin_names(group: str) -> list[str]:
+    """The names declared in ``group``, sorted."""
+    return list(plugin_entry_points(group))
+
+
+def distribution_name(point: EntryPoint) -> str:
+    """The name of the distribution that declares ``point`` (``?`` when unknown)."""
+    dist = point.dist
+    return dist.metadata["Name"] if dist is not None else "?"
+
+
+def load_plugin(group: str, name: str, field: str, base: type[Any] | None = None) -> Any:
+    """The object registered as ``name`` in ``group`` (a subclass of ``base`` when given).
+
+    :class:`InputError` names ``field`` and ``name``: an unknown name lists the installed
+    ones, a name several distributions declare lists them.
+    """
+    found = plugin_entry_points(group)
+    if name not in found:
+        kind = field.rsplit(".", 1)[-1]
+        installed = ", ".join(found) or "none"
+        raise InputError(field, name, f"unknown {kind}; installed: {installed}")
+    points = found[name]
+    if len(points) > 1:
+        raise InputError(
+            field,
+            name,
+            "provided by several distributions: "
+            + ", ".join(f"{distribution_name(p)} ({p.value})" for p in points),
+        )
+    return load_entry_point(points[0], field, base)
+
+
+def load_entry_point(point: EntryPoint, field: str, base: type[Any] | None = None) -> Any:
+    """The object ``point`` names; with ``base``, :class:`InputError` unless it is a
+    subclass of it."""
+    target = point.load()
+    if base is not None and not (isinstance(target, type) and issubclass(target, base)):
+        raise InputError(
+            field, point.name, f"entry point {point.value} is not a {base.__name__} subclass"
+        )
+    return target

@@ -30,10 +30,12 @@ import timeit
 import numpy as np
 import pinocchio as pin
 
-from stewart_apc.dynamics import PaperModel, RigidModel, StaticModel
-from stewart_apc.model.description import load_platform
+from stewart_apc.dynamics.paper import PaperModel
+from stewart_apc.dynamics.rigid import RigidModel
+from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.model.multibody import chain_state, load_multibody
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
 from stewart_apc.model.urdf import write_urdf
 

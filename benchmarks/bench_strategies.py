@@ -24,7 +24,7 @@ from scipy.optimize import minimize
 
 from stewart_apc.dynamics.rigid import RigidModel
 from stewart_apc.dynamics.static import StaticModel
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.preload.problem import PreloadProblem
 from stewart_apc.preload.registry import available_strategies, load_strategy
 

@@ -19,8 +19,9 @@ import sys
 import tomllib
 from pathlib import Path
 
+from stewart_apc_drivers.simulated_rig.soak import busy_neighbours, soak
+
 from stewart_apc.model.trajectories import EXPERIMENT_CASES
-from stewart_apc.runtime.soak import busy_neighbours, soak
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 
 
 @pytest.fixture(scope="session", params=["paper-upper", "paper-inner"])

@@ -14,13 +14,12 @@ from stewart_apc.control.control_tick import (
     WrenchLowPass,
     condition_preload,
 )
-from stewart_apc.control.redundant_leg import RIG_TABLE_5
+from stewart_apc.control.redundant_leg import RIG_TABLE_5, leg_parameters
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.preload.problem import PreloadProblem, Status
 from stewart_apc.preload.registry import load_strategy
-from stewart_apc.sim.force_tracking import leg_parameters
 
 TICK = 0.01
 ZERO = np.zeros(6)

@@ -1,4 +1,4 @@
-"""Every dynamics model implements the one interface (DESIGN.md, "the one contract"):
+"""Every dynamics model implements the one interface (docs/architecture.md, "The one contract"):
 ``affine(pose, twist=None, accel=None, wrench=None)``, one state or a batch, a missing
 twist, acceleration or wrench being zero."""
 
@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from stewart_apc import load_platform
-from stewart_apc.dynamics import MODELS, DynamicsModel, make_model
+from stewart_apc.dynamics import MODELS, make_model
+from stewart_apc.dynamics.model import DynamicsModel
 
 
 @pytest.fixture(scope="module")

@@ -63,7 +63,7 @@ def test_upper_leg_must_restrict_x_to_about_half_its_range(upper):
 
 @pytest.mark.parametrize("name", ["paper-upper", "paper-inner"])
 def test_z_translation_needs_no_restriction_and_keeps_ratio_near_018(name):
-    from stewart_apc.model.description import load_platform
+    from stewart_apc.model.platform_files import load_platform
 
     s = full_range_sweep(load_platform(name), "tz")
     assert s.usable == s.reachable_range
@@ -145,7 +145,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(capsys, argv, needle):
 
 
 def test_platform_accepts_a_toml_path(tmp_path, capsys):
-    from stewart_apc.model.description import URDF_DIR
+    from stewart_apc.model.platform_files import URDF_DIR
 
     path = tmp_path / "mine.toml"
     path.write_text((URDF_DIR / "paper-inner.toml").read_text())

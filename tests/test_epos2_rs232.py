@@ -1,5 +1,6 @@
 """EPOS2 RS232: CRC, framing and the driver against a simulated EPOS2 on a pty."""
 
+import binascii
 import contextlib
 import os
 import time
@@ -8,7 +9,7 @@ import tty
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from stewart_apc_drivers.epos2.crc import crc_ccitt_words, frame_crc
+from stewart_apc_drivers.epos2.crc import frame_crc
 from stewart_apc_drivers.epos2.dictionary import VELOCITY_MODE_SETTING
 from stewart_apc_drivers.epos2.frame import (
     MAX_WORDS,
@@ -65,6 +66,11 @@ def calc_field_crc(words):
                 crc ^= 0x1021
             shifter >>= 1
     return crc
+
+
+def crc_ccitt_words(words):
+    """CRC of ``words`` as the guide's ``CalcFieldCRC(words + [0])`` returns it."""
+    return binascii.crc_hqx(b"".join(word.to_bytes(2, "big") for word in words), 0)
 
 
 def test_crc_matches_the_guides_worked_example():

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from stewart_apc.cli import main
+from stewart_apc.control.redundant_leg import leg_parameters
 from stewart_apc.model.trajectories import OPTIMISATION_CASES
 from stewart_apc.preload.registry import load_strategy
-from stewart_apc.sim.force_tracking import leg_parameters, simulate_force_tracking
+from stewart_apc.sim.force_tracking import simulate_force_tracking
 
 
 @pytest.fixture(scope="module")

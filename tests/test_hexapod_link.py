@@ -18,7 +18,6 @@ from stewart_apc_drivers.hexapod.values import (
     BadTag,
     ControllerHold,
     CorruptTelemetry,
-    LegLengthCommand,
     NonFiniteValue,
     OutOfOrderTelemetry,
     PoseCommand,
@@ -52,6 +51,7 @@ from stewart_apc.drivers import (
     ProtocolError,
     load_driver,
 )
+from stewart_apc.drivers.values import LegLengthCommand
 from stewart_apc.errors import InputError
 from stewart_apc.model.kinematics import leg_geometry
 

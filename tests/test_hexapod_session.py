@@ -18,7 +18,6 @@ from stewart_apc_drivers.hexapod.simulator import HexapodSimulator
 from stewart_apc_drivers.hexapod.values import (
     ControllerHold,
     CorruptTelemetry,
-    LegLengthCommand,
     LimitsMismatch,
 )
 from stewart_apc_drivers.hexapod.wire import (
@@ -38,6 +37,7 @@ from stewart_apc_drivers.hexapod.wire import (
 )
 
 from stewart_apc.drivers import CommunicationTimeout, DriverFault, LifecycleState, ProtocolError
+from stewart_apc.drivers.values import LegLengthCommand
 from tests.test_hexapod_link import WAIT, make_driver, wait_until
 
 SLACK = 2.0  # s a loaded two-core machine may add to any deadline the controller keeps

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 from scipy.optimize import brentq
+from stewart_apc_drivers.simulated_rig.leg_actuator import RedundantLegActuator
 
 from stewart_apc.control.control_tick import ControlTick, Desired, Measurement
 from stewart_apc.control.force_control import ForceController
@@ -24,13 +25,11 @@ from stewart_apc.control.loop_analysis import (
     loop_model,
     runtime_loop_margins,
 )
-from stewart_apc.control.redundant_leg import RIG_TABLE_5, TABLE_5, TABLE_6
+from stewart_apc.control.redundant_leg import RIG_TABLE_5, TABLE_5, TABLE_6, leg_parameters
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.preload.registry import load_strategy
-from stewart_apc.runtime.simulated_rig import RedundantLegActuator
-from stewart_apc.sim.force_tracking import leg_parameters
 
 TICK = 0.01
 STEP = 0.001  # s, the hexapod simulator's cycle, which advances the actuator

@@ -8,10 +8,10 @@ import pytest
 
 from stewart_apc.dynamics.affine import affine_from_platform_wrench
 from stewart_apc.dynamics.rigid import RigidModel, platform_force
-from stewart_apc.model.description import URDF_DIR, load_platform
 from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.model.mjcf import write_mjcf
 from stewart_apc.model.multibody import chain_state
+from stewart_apc.model.platform_files import URDF_DIR, load_platform
 from stewart_apc.model.pose import rotation_matrix
 
 PRESETS = ["paper-upper", "paper-inner"]

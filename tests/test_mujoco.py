@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 
 from stewart_apc.dynamics import make_model
-from stewart_apc.model.description import URDF_DIR, load_platform
 from stewart_apc.model.mjcf import BALLAST
+from stewart_apc.model.platform_files import URDF_DIR, load_platform
 from stewart_apc.model.pose import rotation_matrix
 from stewart_apc.model.trajectories import LoadCase, platform_trajectory
 

@@ -20,8 +20,9 @@ from stewart_apc.cli.platform import (
     platform_report,
 )
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import URDF_DIR, load_platform, platform_toml
+from stewart_apc.model.description import platform_toml
 from stewart_apc.model.kinematics import check_workspace, leg_geometry
+from stewart_apc.model.platform_files import URDF_DIR, load_platform
 
 NEW = ["platform", "new", *shlex.split(PAPER_ARGS)]
 

@@ -12,7 +12,7 @@ from stewart_apc.control.redundant_leg import (
     TABLE_5,
     TABLE_6,
     RedundantLegPlant,
-    redundant_leg_derivative,
+    redundant_leg_matrices,
     redundant_leg_preload,
 )
 from stewart_apc.errors import InputError
@@ -20,6 +20,12 @@ from stewart_apc.errors import InputError
 LOSSLESS = replace(
     TABLE_5, motor_damping=0.0, piston_damping=0.0, msd_damping=0.0, gravity_along_leg=0.0
 )
+
+
+def redundant_leg_derivative(params, state, torque, x_s_ddot):
+    """``zdot`` of Eqs. 19-20 (reduced), the right-hand side for a reference integrator."""
+    a, b = redundant_leg_matrices(params)
+    return a @ state + b @ np.array([torque, x_s_ddot, params.gravity_along_leg])
 
 
 def reduced_energy(params, plant):

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from stewart_apc.dynamics.rigid import RigidModel
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 from tests.newton_euler import newton_euler_leg_forces
 
 PLATFORMS = {name: load_platform(name) for name in ("paper-upper", "paper-inner")}

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from stewart_apc_drivers.hexapod.keyfile import write_key_file
+from stewart_apc_drivers.simulated_rig.process import SimulatedRig, simulation_spec
 
 from stewart_apc.drivers import DriverFault
 from stewart_apc.errors import InputError
 from stewart_apc.runtime.loop import COLUMNS, StartupFault, run
 from stewart_apc.runtime.rig import rig_from_dict
-from stewart_apc.runtime.simulated_rig import SimulatedRig, simulation_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-m", "stewart_apc", "run", "--config", str(ROOT / "rigs" / "sim.toml")]

@@ -26,9 +26,9 @@ from pathlib import Path
 import pytest
 import tomli_w
 from stewart_apc_drivers.hexapod.wire import Setpoint, SetpointMode, encode
+from stewart_apc_drivers.simulated_rig.commands import query
 
 from stewart_apc.runtime.loop import COLUMNS
-from stewart_apc.runtime.simulated_rig import query
 
 ROOT = Path(__file__).resolve().parents[1]
 RIG = tomllib.loads((ROOT / "rigs" / "sim.toml").read_text())

@@ -9,8 +9,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
-
-from stewart_apc.runtime.soak import busy_neighbours, soak
+from stewart_apc_drivers.simulated_rig.soak import busy_neighbours, soak
 
 ROOT = Path(__file__).resolve().parents[1]
 RIG = tomllib.loads((ROOT / "rigs" / "sim.toml").read_text())

@@ -10,7 +10,7 @@ from stewart_apc_strategies.interval import safe_intervals, scalar_model
 
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.preload.problem import PreloadProblem, Status
 from stewart_apc.preload.registry import load_strategy
 

@@ -12,10 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import URDF_DIR, load_platform
 from stewart_apc.model.kinematics import leg_geometry, leg_motion
 from stewart_apc.model.multibody import load_multibody, tree_state
-from stewart_apc.model.urdf import platform_from_urdf, write_urdf
+from stewart_apc.model.platform_files import URDF_DIR, load_platform, platform_from_urdf
+from stewart_apc.model.urdf import write_urdf
 
 PRESETS = ["paper-upper", "paper-inner"]
 ROBOTS = distribution("example-robot-data").locate_file(

@@ -18,7 +18,7 @@ from meshcat.commands import SetAnimation, SetProperty
 from stewart_apc.cli import main
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.viewer import (
     ViewerServer,
     Zone,

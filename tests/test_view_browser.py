@@ -5,7 +5,7 @@ and the exported page renders with no server."""
 import numpy as np
 import pytest
 
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.viewer import instant_frames, log_frames, platform_scene, view_model
 from tests.browser import running_chromium, running_server, zone_pixels
 from tests.test_view import fake_log

@@ -2,11 +2,34 @@
 
 The public entry points are the platform description (:func:`load_platform`), the
 kinematics (:mod:`stewart_apc.model.kinematics`) and the dynamics models that all answer one
-question, the affine leg-force model ``f = a + B f_r`` (:mod:`stewart_apc.dynamics`).
+question, the affine leg-force model ``f = a + B f_r`` (:func:`stewart_apc.dynamics.make_model`).
+The layers and the tick's data flow are described in ``docs/architecture.md``.
+
+Importing the package imports nothing else: ``load_platform`` and ``Platform`` load the
+description layer (and pydantic) on first use, so ``stewart-apc --help`` stays quick.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import Platform, load_platform
+
+if TYPE_CHECKING:
+    from stewart_apc.model.description import Platform
+    from stewart_apc.model.platform_files import load_platform
 
 __all__ = ["InputError", "Platform", "load_platform"]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> Any:
+    if name == "Platform":
+        from stewart_apc.model.description import Platform
+
+        return Platform
+    if name == "load_platform":
+        from stewart_apc.model.platform_files import load_platform
+
+        return load_platform
+    raise AttributeError(f"module 'stewart_apc' has no attribute {name!r}")

@@ -9,12 +9,6 @@ high byte first; ``binascii.crc_hqx`` computes that in C.
 """
 
 import binascii
-from collections.abc import Sequence
-
-
-def crc_ccitt_words(words: Sequence[int]) -> int:
-    """CRC of ``words`` as the guide's ``CalcFieldCRC(words + [0])`` returns it."""
-    return binascii.crc_hqx(b"".join(word.to_bytes(2, "big") for word in words), 0)
 
 
 def frame_crc(opcode: int, data: bytes) -> int:

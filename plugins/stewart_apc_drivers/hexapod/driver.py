@@ -28,6 +28,7 @@ from stewart_apc.drivers.faults import (
     IdentityMismatch,
     ProtocolError,
 )
+from stewart_apc.drivers.values import LegLengthCommand
 from stewart_apc.errors import InputError
 from stewart_apc_drivers.hexapod.freshness import TelemetryFreshness, new_counters
 from stewart_apc_drivers.hexapod.keyfile import KeyFile, load_key_file
@@ -35,7 +36,6 @@ from stewart_apc_drivers.hexapod.link import UdpLink
 from stewart_apc_drivers.hexapod.values import (
     ControllerHold,
     ControllerInfo,
-    LegLengthCommand,
     Limits,
     LimitsMismatch,
     PoseCommand,

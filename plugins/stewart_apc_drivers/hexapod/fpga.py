@@ -44,6 +44,7 @@ from pydantic import field_validator
 from stewart_apc.config import PositiveFloat, Section
 from stewart_apc.drivers.base import Driver, IllegalTransition, LifecycleState
 from stewart_apc.drivers.faults import ConnectionLost, DriverFault, IdentityMismatch, ProtocolError
+from stewart_apc.drivers.values import LegLengthCommand
 from stewart_apc.errors import InputError
 from stewart_apc_drivers.hexapod.driver import (
     HexapodSettings,
@@ -52,7 +53,7 @@ from stewart_apc_drivers.hexapod.driver import (
     table_settings,
 )
 from stewart_apc_drivers.hexapod.freshness import TelemetryFreshness, new_counters
-from stewart_apc_drivers.hexapod.values import CorruptTelemetry, LegLengthCommand
+from stewart_apc_drivers.hexapod.values import CorruptTelemetry
 from stewart_apc_drivers.hexapod.wire import ControllerState, Telemetry
 
 TELEMETRY_FIELDS = (

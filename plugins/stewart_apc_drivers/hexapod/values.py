@@ -12,13 +12,6 @@ from stewart_apc.drivers.faults import (
 
 
 @dataclass(frozen=True, slots=True)
-class LegLengthCommand:
-    """Six leg-length set-points (m), legs 1-6."""
-
-    lengths: tuple[float, ...]
-
-
-@dataclass(frozen=True, slots=True)
 class PoseCommand:
     """A platform pose set-point: x y z (m), rx ry rz (rad), ``R = Rz Ry Rx``."""
 

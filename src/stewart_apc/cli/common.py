@@ -22,7 +22,8 @@ import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import Platform, available_presets, load_platform
+from stewart_apc.model.description import Platform
+from stewart_apc.model.platform_files import available_presets, load_platform
 
 if TYPE_CHECKING:  # rich is imported when a command prints, not when its parser is built
     from rich.console import Console

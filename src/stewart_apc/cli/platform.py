@@ -24,15 +24,9 @@ from stewart_apc.cli import example_epilog
 from stewart_apc.cli.common import Subparsers, console, parse_vector, print_json
 from stewart_apc.config import reference_tables
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import (
-    Platform,
-    PlatformFile,
-    available_presets,
-    load_platform,
-    platform_from_dict,
-    platform_toml,
-)
+from stewart_apc.model.description import Platform, PlatformFile, platform_from_dict, platform_toml
 from stewart_apc.model.kinematics import leg_geometry, workspace_violations
+from stewart_apc.model.platform_files import available_presets, load_platform
 from stewart_apc.model.pose import MM
 
 DOCS_DIR = Path(__file__).resolve().parents[3] / "docs"

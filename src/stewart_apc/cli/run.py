@@ -81,7 +81,7 @@ def _main(args: argparse.Namespace, stop: StopRequest) -> int:
     from stewart_apc.runtime.loop import EXIT_CODES, StartupFault, check_duration, run
     from stewart_apc.runtime.preflight import check_log_path, preflight
     from stewart_apc.runtime.rig import load_rig
-    from stewart_apc.runtime.simulated_rig import SimulatedRig, simulation_spec
+    from stewart_apc.runtime.rig_simulator import RunningRig, rig_simulator
 
     duration = check_duration(args.duration)
     rig = load_rig(args.config)
@@ -91,11 +91,11 @@ def _main(args: argparse.Namespace, stop: StopRequest) -> int:
         rig = replace(rig, rate_hz=float(args.rate))
     log = Path(args.log or f"runs/run-{time.strftime('%Y%m%d-%H%M%S')}.csv")
     check_log_path(log)
-    simulated = None
+    simulated: RunningRig | None = None
     try:
         if rig.simulation is not None:
             try:
-                simulated = SimulatedRig(simulation_spec(rig))
+                simulated = rig_simulator(rig).start(rig)
             except RuntimeError as error:
                 raise InputError("simulation", args.config, str(error)) from None
             rig = simulated.connect(rig)

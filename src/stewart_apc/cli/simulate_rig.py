@@ -7,19 +7,16 @@ the peers, with this run's key for the controller link and no ``[simulation]``),
 ``stewart-apc run --config CONNECT`` drives them and the devices outlive the runtime. The
 peers answer one JSON command a line on the Unix socket ``--control``: ``["state", {}]``
 returns the devices' own state (the EPOS2's statusword, the controller's state), the fault
-switches are as in :meth:`SimulatedRig.inject`.
+switches are those of the simulator plugin
+(for ``devices``: ``stewart_apc_drivers.simulated_rig.process.SimulatedRig.inject``).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import signal
-import sys
-import tempfile
 import threading
 from pathlib import Path
-from typing import Any
 
 from stewart_apc.cli import example_epilog
 from stewart_apc.cli.common import Subparsers
@@ -46,11 +43,9 @@ def register(sub: Subparsers) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    import tomli_w
-
     from stewart_apc.config import read_toml
     from stewart_apc.runtime.rig import rig_from_dict
-    from stewart_apc.runtime.simulated_rig import connected_drivers, serve_socket, simulation_spec
+    from stewart_apc.runtime.rig_simulator import rig_simulator
 
     data = read_toml(args.config, "--config", "rig file")
     rig = rig_from_dict(data, args.config)
@@ -62,19 +57,5 @@ def main(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, lambda *_: stop.set())
-    with tempfile.TemporaryDirectory(prefix="stewart-apc-key-") as keys:
-        key_file = Path(keys) / "hexapod.key"
-        from stewart_apc_drivers.hexapod.keyfile import write_key_file
-
-        spec = simulation_spec(rig, args.seed)
-        spec["key"] = write_key_file(key_file).hex()
-
-        def ready(ports: dict[str, Any]) -> None:
-            connected = {k: v for k, v in data.items() if k != "simulation"}
-            connected["drivers"] = connected_drivers(rig.drivers, ports, key_file)
-            connect.write_text(tomli_w.dumps(connected))
-            print(json.dumps({"ports": ports, "connect": str(connect), "control": str(control)}))
-            sys.stdout.flush()
-
-        serve_socket(spec, control, stop, ready)
+    rig_simulator(rig).serve(rig, data, control, connect, stop, args.seed)
     return 0

@@ -1,6 +1,6 @@
 """One control tick, as data: measurement in, ``(a, B)``, strategy, force command out.
 
-The same code runs in the simulation and on the rig (DESIGN.md, "one control tick"):
+The same code runs in the simulation and on the rig (docs/architecture.md, "One control tick"):
 
 1. the dynamics model turns the desired state and the *measured* wrench into the affine
    leg-force model ``f = a + B f_r`` (Eq. 15);
@@ -34,7 +34,7 @@ from stewart_apc.preload.problem import PreloadProblem, PreloadSolution, Status,
 from stewart_apc.preload.safe_zone import inside_redundant_range, safe_margin
 
 if TYPE_CHECKING:  # the models' package loads Pinocchio; a tick only calls one it is given
-    from stewart_apc.dynamics import DynamicsModel
+    from stewart_apc.dynamics.model import DynamicsModel
 
 
 @dataclass(frozen=True, slots=True)

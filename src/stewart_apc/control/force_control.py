@@ -86,6 +86,8 @@ class ForceController:
 
     ``dx_d`` is clamped to ``preload_limits / k_hat``; since it is the integrator's own
     state, the clamp leaves nothing to wind up.
+
+    :implements: Eq. 22
     """
 
     __slots__ = ("delta", "error", "filtered", "g", "h", "hi", "lo", "p")

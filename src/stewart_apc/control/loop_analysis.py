@@ -11,7 +11,7 @@ The loop, one tick ``T`` at a time (``stewart_apc.runtime.loop``):
    ``u = (x_bd[k] - x_bd[k-1]) / T + K_p (x_bd[k] - x_m)``;
 3. the drive applies ``u`` ``command_delay`` later and holds it for a tick (zero-order hold);
    its velocity loop is a first-order lag ``tau_v``
-   (:class:`~stewart_apc.runtime.simulated_rig.RedundantLegActuator`);
+   (:class:`~stewart_apc_drivers.simulated_rig.leg_actuator.RedundantLegActuator`);
 4. the ballscrew ``x_b`` compresses the MSD spring of Eq. 21 against the platform, taken as
    stiff (``x_s`` is imposed by the position-controlled legs, as in the simulated rig, so
    the platform's motion is a disturbance, not part of the loop):

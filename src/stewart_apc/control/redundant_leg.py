@@ -48,6 +48,8 @@ from scipy.linalg import expm
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
+from stewart_apc.model.description import Platform
+from stewart_apc.model.kinematics import leg_geometry
 
 STANDARD_GRAVITY = 9.80665
 
@@ -185,6 +187,7 @@ class RedundantLegParams:
         return self.piston_damping + self.torque_to_force * self.motor_damping / self.lead
 
 
+#: :implements: Table 5
 TABLE_5 = RedundantLegParams(
     lead=0.404e-3,
     torque_to_force=2215.0,
@@ -208,6 +211,7 @@ TABLE_5 = RedundantLegParams(
 )
 """Force-control simulation (Table 5, Section 4.3)."""
 
+#: :implements: Table 6
 TABLE_6 = replace(
     TABLE_5,
     msd_stiffness=30e3,
@@ -233,7 +237,10 @@ whose gain ``K_i c / k_hat`` (0.5 here) only Eq. 22's low-pass rolls off. With T
 
 def redundant_leg_matrices(params: RedundantLegParams) -> tuple[FloatArray, FloatArray]:
     """Continuous ``(A, B)`` of the reduced Eqs. 19-20: ``zdot = A z + B u`` with
-    ``z = (x_b, xdot_b, x_s, xdot_s)`` and ``u = (tau_m, xddot_s, g_s)``."""
+    ``z = (x_b, xdot_b, x_s, xdot_s)`` and ``u = (tau_m, xddot_s, g_s)``.
+
+    :implements: Eqs. 19, 20
+    """
     m = params.equivalent_mass
     k, c = params.msd_stiffness, params.msd_damping
     a = np.zeros((4, 4))
@@ -247,15 +254,6 @@ def redundant_leg_matrices(params: RedundantLegParams) -> tuple[FloatArray, Floa
     return a, b
 
 
-def redundant_leg_derivative(
-    params: RedundantLegParams, state: FloatArray, torque: float, x_s_ddot: float
-) -> FloatArray:
-    """``zdot`` of Eqs. 19-20 (reduced) for a reference integrator."""
-    a, b = redundant_leg_matrices(params)
-    zdot: FloatArray = a @ state + b @ np.array([torque, x_s_ddot, params.gravity_along_leg])
-    return zdot
-
-
 def redundant_leg_preload(
     params: RedundantLegParams,
     x_b: float,
@@ -264,7 +262,10 @@ def redundant_leg_preload(
     x_s_dot: float,
     x_s_ddot: float,
 ) -> float:
-    """Eq. 21: the preload ``f_7`` (N, compression positive) the leg puts on the platform."""
+    """Eq. 21: the preload ``f_7`` (N, compression positive) the leg puts on the platform.
+
+    :implements: Eq. 21
+    """
     return (
         params.msd_stiffness * (x_b - x_s)
         + params.msd_damping * (x_b_dot - x_s_dot)
@@ -360,3 +361,9 @@ class RedundantLegPlant:
     def preload(self) -> float:
         """Eq. 21 at the current state (N)."""
         return redundant_leg_preload(self.params, self.x_b, self.v_b, self.x_s, self.v_s, self._a_s)
+
+
+def leg_parameters(platform: Platform, params: RedundantLegParams = TABLE_5) -> RedundantLegParams:
+    """``params`` with gravity along the platform's redundant leg at home (``g . s_7``)."""
+    s7 = leg_geometry(platform, platform.home).units[0, 6]
+    return replace(params, gravity_along_leg=float(platform.gravity @ s7))

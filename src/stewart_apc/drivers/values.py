@@ -11,6 +11,13 @@ class VelocityCommand:
 
 
 @dataclass(frozen=True, slots=True)
+class LegLengthCommand:
+    """Six leg-length set-points (m), legs 1-6: what the runtime sends a hexapod controller."""
+
+    lengths: tuple[float, ...]
+
+
+@dataclass(frozen=True, slots=True)
 class ActuatorState:
     """One reading of an actuator.
 

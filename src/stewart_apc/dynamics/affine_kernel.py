@@ -50,7 +50,10 @@ def split_affine(
     r"""Eqs. 12, 13, 15 for one sample: :math:`J^T f_s = W` with :math:`f_u = f_s + p`, so
     :math:`f_{u,1..6} = J_6^{-T} (W + J_r^T p_r) + p_6 - J_6^{-T} J_r^T f_r` into ``a`` (6,)
     and ``B`` (6, m). ``J`` (n, 6) has rows ``[s_i, R b_i x s_i]``; ``A`` (6, 6) and ``X``
-    (6, 1 + m) are scratch."""
+    (6, 1 + m) are scratch.
+
+    :implements: Eqs. 12, 13
+    """
     n = J.shape[0]
     for i in range(6):
         X[i, 0] = W[i]

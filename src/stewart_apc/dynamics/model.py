@@ -1,4 +1,4 @@
-"""The interface every dynamics model implements (DESIGN.md, "the one contract")."""
+"""The interface every dynamics model implements (docs/architecture.md, "The one contract")."""
 
 from __future__ import annotations
 

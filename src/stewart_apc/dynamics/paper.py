@@ -46,7 +46,10 @@ class PaperModel:
         wrench: FloatArray | None = None,
     ) -> AffineForces:
         """Leg forces of legs 1-6 as ``a + B f_r`` for states ``(N, 6)`` or ``(6,)`` (Eq. 12
-        split as Eq. 15); a missing twist, acceleration or wrench is zero."""
+        split as Eq. 15); a missing twist, acceleration or wrench is zero.
+
+        :implements: Eqs. 2, 3, 9-11
+        """
         p = self.platform
         geo = leg_geometry(p, pose)
         n = len(geo.lengths)

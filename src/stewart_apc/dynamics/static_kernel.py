@@ -52,6 +52,8 @@ def static_affine(
 
     ``platform_moment`` being :math:`m c`, split into ``a`` (N, 6) and ``B`` (N, 6, m) by
     :func:`stewart_apc.dynamics.affine_kernel.split_affine`.
+
+    :implements: Eq. 15
     """
     N, n = pose.shape[0], base_joints.shape[0]
     a = np.empty((N, 6))

@@ -13,7 +13,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
-from pathlib import Path
 from typing import Annotated, Any, Literal, get_args
 
 import numpy as np
@@ -26,13 +25,11 @@ from stewart_apc.config import (
     NonNegativeFloat,
     PositiveFloat,
     Section,
-    read_toml,
     validate,
 )
 from stewart_apc.errors import InputError
 from stewart_apc.model.pose import DEG, MM
 
-URDF_DIR = Path(__file__).resolve().parents[3] / "urdf"
 Sign = Literal["both", "compression", "tension"]
 SIGNS: tuple[str, ...] = get_args(Sign)
 
@@ -375,26 +372,6 @@ class PlatformFile(Section):
         description="the backlash-free and payload limits of Eqs. 1, 16-18 and the search "
         "settings of Fig. 5"
     )
-
-
-def available_presets() -> list[str]:
-    return sorted(p.stem for p in URDF_DIR.glob("*.toml"))
-
-
-def load_platform(spec: str | Path) -> Platform:
-    """A preset name (``paper-upper``), or a path to a platform TOML or generated URDF."""
-    path = Path(spec)
-    if path.suffix.lower() == ".urdf":
-        from stewart_apc.model.urdf import platform_from_urdf
-
-        return platform_from_urdf(path)
-    if path.suffix.lower() != ".toml":
-        path = URDF_DIR / f"{spec}.toml"
-        if not path.is_file():
-            raise InputError(
-                "platform", str(spec), f"unknown preset; presets: {', '.join(available_presets())}"
-            )
-    return platform_from_dict(read_toml(path, "platform", "platform file"), source=str(path))
 
 
 def platform_from_dict(data: dict[str, Any], source: str = "") -> Platform:

@@ -58,7 +58,10 @@ class LegMotion:
 
     def cog_acceleration(self, units: FloatArray, distance: float) -> FloatArray:
         """Eq. 8: ``a_g = d (alpha_i x s_i + omega_i x (omega_i x s_i))`` for a point a
-        fixed distance ``d`` along the leg from ``A_i``."""
+        fixed distance ``d`` along the leg from ``A_i``.
+
+        :implements: Eq. 8
+        """
         w = self.omega
         return distance * (cross(self.alpha, units) + cross(w, cross(w, units)))
 
@@ -88,7 +91,10 @@ def as_batch_of(x: FloatArray | None, n: int, width: int, name: str) -> FloatArr
 
 
 def leg_geometry(platform: Platform, pose: FloatArray) -> LegGeometry:
-    """Eq. 4, ``l_i s_i = t + R b_i - A_i``, for poses ``(N, 6)`` or ``(6,)``."""
+    """Eq. 4, ``l_i s_i = t + R b_i - A_i``, for poses ``(N, 6)`` or ``(6,)``.
+
+    :implements: Eq. 4
+    """
     pose = as_batch(pose, 6, "pose")
     R = rotation_matrix(pose[:, 3:])
     Rb = platform.all_platform_joints @ np.swapaxes(R, 1, 2)
@@ -98,7 +104,10 @@ def leg_geometry(platform: Platform, pose: FloatArray) -> LegGeometry:
 
 
 def leg_motion(geometry: LegGeometry, twist: FloatArray, accel: FloatArray) -> LegMotion:
-    """Eqs. 5-7 and 14 for twists and accelerations ``(N, 6)`` of point o, in O."""
+    """Eqs. 5-7 and 14 for twists and accelerations ``(N, 6)`` of point o, in O.
+
+    :implements: Eqs. 5-7, 14
+    """
     n_poses = len(geometry.lengths)
     twist = as_batch_of(twist, n_poses, 6, "twist")
     accel = as_batch_of(accel, n_poses, 6, "acceleration")

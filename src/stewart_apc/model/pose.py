@@ -1,7 +1,7 @@
 """Poses at the edges (mm, degrees) and inside (m, rad, rotation matrices).
 
-Edge convention (DESIGN.md): ``x y z`` in mm, ``rx ry rz`` in degrees,
-``R = Rz(rz) @ Ry(ry) @ Rx(rx)``. Every function is vectorised over a leading axis.
+Edge convention (docs/architecture.md, "Conventions"): ``x y z`` in mm, ``rx ry rz`` in
+degrees, ``R = Rz(rz) @ Ry(ry) @ Rx(rx)``. Every function is vectorised over a leading axis.
 """
 
 from __future__ import annotations

@@ -18,29 +18,16 @@ redundant legs 7, 8, ...):
 - ``<stewart_apc format="toml">``: the platform description it was generated from, so
   ``--platform file.urdf`` rebuilds the same :class:`Platform`.
 
-Run ``python -m stewart_apc.model.urdf`` to regenerate the committed URDF and MJCF files.
+Run ``python -m stewart_apc.model.generate`` to regenerate the committed URDF and MJCF files.
 """
 
 from __future__ import annotations
-
-import argparse
-import sys
-import tomllib
-import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import numpy as np
 import tomli_w
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.errors import InputError
-from stewart_apc.model.description import (
-    URDF_DIR,
-    Platform,
-    available_presets,
-    load_platform,
-    platform_from_dict,
-)
+from stewart_apc.model.description import Platform
 from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.model.leg_frames import universal_joint_frames
 from stewart_apc.model.pose import rotation_angles
@@ -164,58 +151,6 @@ def write_urdf(platform: Platform) -> str:
     return "\n".join(out)
 
 
-def platform_from_urdf(path: str | Path) -> Platform:
-    """The :class:`Platform` embedded in a URDF written by :func:`write_urdf`."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("platform", str(path), "no such file")
-    platform = embedded_platform(parse_urdf_text(path.read_text(), str(path)), str(path))
-    if platform is None:
-        raise InputError(
-            "platform",
-            str(path),
-            "URDF has no <stewart_apc> description element (write it with write_urdf)",
-        )
-    return platform
-
-
-def embedded_platform(root: ET.Element, where: str) -> Platform | None:
-    """The description in the ``<stewart_apc>`` element of a parsed URDF, if it has one."""
-    element = root.find("stewart_apc")
-    if element is None:
-        return None
-    try:
-        data = tomllib.loads(element.text or "")
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError("urdf", where, f"malformed TOML in <stewart_apc>: {exc}") from None
-    return platform_from_dict(data, source=where)
-
-
-def parse_urdf_text(text: str, where: str) -> ET.Element:
-    """The ``<robot>`` element of a URDF text; one :class:`InputError` if it is not one."""
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise InputError("urdf", where, f"malformed XML: {exc}") from None
-    if root.tag != "robot":
-        raise InputError("urdf", where, f"root element is <{root.tag}>, expected <robot>")
-    return root
-
-
-def generate_files(directory: Path = URDF_DIR) -> list[Path]:
-    """Write ``<preset>.urdf`` and ``<preset>.xml`` (MJCF) for every preset TOML."""
-    from stewart_apc.model.mjcf import write_mjcf
-
-    written = []
-    for name in available_presets():
-        platform = load_platform(name)
-        for suffix, text in ((".urdf", write_urdf(platform)), (".xml", write_mjcf(platform))):
-            target = directory / f"{name}{suffix}"
-            target.write_text(text)
-            written.append(target)
-    return written
-
-
 def _inertial(mass: float, com: FloatArray, inertia: FloatArray) -> str:
     I = np.asarray(inertia, dtype=float)
     return (
@@ -297,19 +232,3 @@ def _num(x: float) -> str:
 
 def _vec(v: FloatArray) -> str:
     return " ".join(_num(x) for x in np.asarray(v, dtype=float))
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m stewart_apc.model.urdf",
-        description="Regenerate urdf/<preset>.urdf and urdf/<preset>.xml (MJCF) from every "
-        "preset TOML in urdf/; the committed files must equal what this writes.",
-    )
-    parser.parse_args(argv)
-    for path in generate_files():
-        print(path)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

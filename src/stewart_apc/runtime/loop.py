@@ -24,7 +24,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from stewart_apc_drivers.hexapod.values import LegLengthCommand
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.control.control_tick import (
@@ -34,10 +33,11 @@ from stewart_apc.control.control_tick import (
     TickOutput,
     solve_preload,
 )
+from stewart_apc.control.redundant_leg import leg_parameters
 from stewart_apc.drivers import load_driver
 from stewart_apc.drivers.base import Driver
 from stewart_apc.drivers.faults import DriverFault
-from stewart_apc.drivers.values import VelocityCommand
+from stewart_apc.drivers.values import LegLengthCommand, VelocityCommand
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
 from stewart_apc.model.kinematics import leg_geometry
@@ -64,7 +64,6 @@ from stewart_apc.runtime.safe_state import (
 from stewart_apc.runtime.schedule import FixedRateSchedule, Jitter
 from stewart_apc.runtime.stop import StopRequest, stop_on_signals
 from stewart_apc.runtime.tick_log import TickLog
-from stewart_apc.sim.force_tracking import leg_parameters
 from stewart_apc.timeseries import WRENCH_COLUMNS
 
 if TYPE_CHECKING:

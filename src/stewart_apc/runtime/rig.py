@@ -40,13 +40,15 @@ from stewart_apc.control.redundant_leg import RIG_TABLE_5, TABLE_6, RedundantLeg
 from stewart_apc.drivers.registry import check_settings, driver_class
 from stewart_apc.dynamics import MODELS
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import Platform, load_platform
+from stewart_apc.model.description import Platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.trajectories import (
     EXPERIMENT_CASES,
     OPTIMISATION_CASES,
     LoadCase,
     case_named,
 )
+from stewart_apc.plugins import plugin_names
 from stewart_apc.preload.registry import load_strategy
 
 ROLES = ("hexapod", "redundant_leg", "load_cell")
@@ -56,6 +58,7 @@ CASE_SETS = {"optimisation": OPTIMISATION_CASES, "experiment": EXPERIMENT_CASES}
 TABLES = {5: RIG_TABLE_5, 6: TABLE_6}
 Timeout = Annotated[PositiveFloat, Field(le=60.0)]  # s; a safety timeout beyond a minute is a typo
 SIMULATED_KEYS = frozenset({"port", "key_file"})
+SIMULATORS = "stewart_apc.rig_simulators"  # the entry-point group of rig simulators
 U32 = Annotated[StrictInt, Field(ge=0, lt=1 << 32)]
 
 
@@ -146,6 +149,8 @@ class RealtimeTable(Section):
 
 class SimulationTable(Section):
     """Present: start simulated peers on this machine and point the drivers at them."""
+
+    simulator: str = _f("devices", "rig simulator plugin (group stewart_apc.rig_simulators)")
 
     stiffness: tuple[PositiveFloat, ...] = Field(
         (100.0, 100.0, 400.0, 8.0, 8.0, 4.0),
@@ -270,6 +275,13 @@ def rig_from_dict(data: dict[str, Any], source: str = "") -> Rig:
                 raise InputError(f"drivers.{role}.driver", name, error.reason) from None
             raise
     simulation = None if checked.simulation is None else checked.simulation.model_dump()
+    if simulation is not None and simulation["simulator"] not in plugin_names(SIMULATORS):
+        installed = ", ".join(plugin_names(SIMULATORS)) or "none"
+        raise InputError(
+            "simulation.simulator",
+            simulation["simulator"],
+            f"unknown rig simulator; installed: {installed}",
+        )
     safe = checked.safe_state
     return Rig(
         platform=platform,

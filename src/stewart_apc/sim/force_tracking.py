@@ -10,14 +10,14 @@ in the paper). The tracking error loads legs 1-6 through the preload ratios:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from stewart_apc.arrays import BoolArray, FloatArray
 from stewart_apc.control.force_control import RedundantLegLoop
-from stewart_apc.control.redundant_leg import TABLE_5, RedundantLegParams
+from stewart_apc.control.redundant_leg import RedundantLegParams, leg_parameters
 from stewart_apc.model.description import Platform
 from stewart_apc.model.kinematics import leg_geometry, leg_motion
 from stewart_apc.model.trajectories import LoadCase, platform_trajectory
@@ -58,12 +58,6 @@ class ForceTrackingRun:
             "window_s": [round(self.window[0], 3), round(self.window[1], 3)],
             "max_error_whole_run_N": round(float(np.abs(self.error).max()), 3),
         }
-
-
-def leg_parameters(platform: Platform, params: RedundantLegParams = TABLE_5) -> RedundantLegParams:
-    """``params`` with gravity along the platform's redundant leg at home (``g . s_7``)."""
-    s7 = leg_geometry(platform, platform.home).units[0, 6]
-    return replace(params, gravity_along_leg=float(platform.gravity @ s7))
 
 
 def simulate_force_tracking(

@@ -19,7 +19,7 @@ from typing import Any
 
 from stewart_apc.runtime.loop import run
 from stewart_apc.runtime.rig import rig_from_dict
-from stewart_apc.runtime.simulated_rig import SimulatedRig, simulation_spec
+from stewart_apc_drivers.simulated_rig.process import SimulatedRig, simulation_spec
 
 SPIN = "while True: pass"
 

@@ -1,0 +1,146 @@
+"""The simulated devices of one rig, in one process.
+
+Behind the hexapod simulator's UDP port sit the six legs, the platform and a stiff
+environment; the EPOS2 peer on a pty drives the redundant leg, whose spring (Eq. 21)
+pushes on the platform and is what the load stud reads; the load-cell peer on a second pty
+streams the environment's wrench with the AMTI cell's noise. Everything couples through
+the platform pose, so it lives in one process. The controller's "enabled" output is wired
+to the EPOS2's interlock input when the EPOS2's driver table names one, so the drive stops
+when the controller disables itself.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from typing import Any
+
+import numpy as np
+
+from stewart_apc.arrays import FloatArray
+from stewart_apc.control.redundant_leg import RedundantLegParams, leg_parameters
+from stewart_apc.model.environment import StiffEnvironment
+from stewart_apc.model.kinematics import leg_geometry
+from stewart_apc.model.platform_files import load_platform
+from stewart_apc.runtime.realtime import request_realtime
+from stewart_apc_drivers.epos2.rs232_peer import Rs232Peer
+from stewart_apc_drivers.epos2.simulated_drive import SimulatedEpos2
+from stewart_apc_drivers.hexapod.simulator import HexapodSimulator
+from stewart_apc_drivers.loadcell.frames import parse_layout
+from stewart_apc_drivers.loadcell.sim import LoadCellPeer
+from stewart_apc_drivers.simulated_rig.leg_actuator import RedundantLegActuator
+
+
+class Peers:
+    """The simulated devices of one rig and the commands that reach them."""
+
+    def __init__(self, spec: dict[str, Any]):
+        # The devices it stands for run on their own hardware: give their threads the
+        # loop's footing (asked before they start, so they inherit it).
+        self.realtime = request_realtime(spec.get("realtime_priority", 0), lock_memory=False)
+        platform = load_platform(spec["platform"])
+        environment = StiffEnvironment.from_edge(platform, list(spec["stiffness"]))
+        table = dict(spec["params"], preload_limits=tuple(spec["params"]["preload_limits"]))
+        params = leg_parameters(platform, RedundantLegParams(**table))
+        leg = RedundantLegActuator(params, spec["initial_preload"])
+        home_length = float(leg_geometry(platform, platform.home).lengths[0, 6])
+        self.extra = np.zeros(6)
+        latest = [np.zeros(6)]
+        self._lock = threading.Lock()
+
+        def wrench(pose: FloatArray) -> FloatArray:
+            latest[0] = environment.wrench(pose[None])[0] + self.extra
+            return latest[0]
+
+        def load_stud(pose: FloatArray, dt: float) -> float:
+            length = float(leg_geometry(platform, pose).lengths[0, 6])
+            return leg.preload(length - home_length, dt)
+
+        self.epos2 = SimulatedEpos2(
+            screw_lead=spec["screw_lead"],
+            encoder_counts=spec["encoder_counts"],
+            node_id=spec["node_id"],
+            plant=leg.plant,
+            **({"product_code": spec["epos2_product_code"]} if spec["epos2_product_code"] else {}),
+        )
+        interlock = spec.get("interlock_input")
+
+        def on_state(state: str) -> None:
+            # The controller's "enabled" output wired to the EPOS2's interlock input: the
+            # drive stops when the controller disables (heartbeat loss, fault, DISABLE).
+            if interlock is not None:
+                self.epos2.set_digital_input(interlock, state in ("ENABLED", "HOLD"))
+
+        self.hexapod = HexapodSimulator(
+            platform,
+            cycle_hz=spec["hexapod_cycle_hz"],
+            wrench=wrench,
+            load_stud=load_stud,
+            product_code=spec["hexapod_product_code"],
+            seed=spec["seed"],
+            key=bytes.fromhex(spec["key"]),
+            on_state=on_state,
+        )
+        on_state(self.hexapod.controller_state)
+        self.rs232 = Rs232Peer(self.epos2)
+        self.load_cell = LoadCellPeer(
+            lambda: latest[0],
+            parse_layout(spec["layout"], "load_cell.layout"),
+            np.asarray(spec["calibration"], dtype=float),
+            seed=spec["seed"],
+        )
+        self.hexapod.start()
+        self.ports = {
+            "hexapod": self.hexapod.port,
+            "redundant_leg": self.rs232.port,
+            "load_cell": self.load_cell.port,
+        }
+
+    def dispatch(self, peer: str, switches: dict[str, Any]) -> Any:
+        """One command: fault switches by peer, ``load`` a wrench, ``state`` a query."""
+        with self._lock:
+            if peer == "hexapod":
+                self.hexapod.inject(**switches)
+            elif peer == "load_cell":
+                self.load_cell.inject(**switches)
+            elif peer == "redundant_leg":
+                if "error_code" in switches:
+                    self.epos2.trip(switches["error_code"])
+                else:
+                    self.rs232.inject(**switches)
+            elif peer == "load":
+                self.extra[:] = switches["wrench"]
+            elif peer == "state":
+                return self.state()
+            else:
+                raise KeyError(f"no peer {peer!r}")
+            return "ok"
+
+    def answer(self, line: str) -> Any:
+        """The reply to one JSON command line ``[peer, switches]``; a bad command is
+        answered with its error, never fatal to the rig."""
+        try:
+            peer, switches = json.loads(line)
+            return self.dispatch(peer, switches)
+        except Exception as error:
+            return {"error": f"{type(error).__name__}: {error}"}
+
+    def state(self) -> dict[str, Any]:
+        """What the devices themselves report: the EPOS2's statusword and velocity
+        demand, the controller's state and counters."""
+        return {
+            "redundant_leg": {
+                "statusword": self.epos2.statusword,
+                "operation_enabled": self.epos2.statusword & 0x6F == 0x27,
+                "velocity_demand": self.epos2.velocity_demand,
+            },
+            "hexapod": {
+                "state": self.hexapod.controller_state,
+                "counters": dict(self.hexapod.counters),
+            },
+        }
+
+    def close(self) -> None:
+        self.hexapod.stop()
+        self.load_cell.close()
+        self.rs232.close()

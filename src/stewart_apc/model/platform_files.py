@@ -1,0 +1,75 @@
+"""Where a platform comes from: a preset name, a platform TOML, or a URDF generated from one.
+
+Presets ship in ``urdf/`` as ``<name>.toml`` beside the URDF and MJCF generated from them
+(:mod:`stewart_apc.model.generate`). A generated URDF carries the description it was written
+from in its ``<stewart_apc format="toml">`` element, which is what :func:`platform_from_urdf`
+reads back.
+"""
+
+from __future__ import annotations
+
+import tomllib
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from stewart_apc.config import read_toml
+from stewart_apc.errors import InputError
+from stewart_apc.model.description import Platform, platform_from_dict
+
+URDF_DIR = Path(__file__).resolve().parents[3] / "urdf"
+
+
+def available_presets() -> list[str]:
+    return sorted(p.stem for p in URDF_DIR.glob("*.toml"))
+
+
+def load_platform(spec: str | Path) -> Platform:
+    """A preset name (``paper-upper``), or a path to a platform TOML or generated URDF."""
+    path = Path(spec)
+    if path.suffix.lower() == ".urdf":
+        return platform_from_urdf(path)
+    if path.suffix.lower() != ".toml":
+        path = URDF_DIR / f"{spec}.toml"
+        if not path.is_file():
+            raise InputError(
+                "platform", str(spec), f"unknown preset; presets: {', '.join(available_presets())}"
+            )
+    return platform_from_dict(read_toml(path, "platform", "platform file"), source=str(path))
+
+
+def platform_from_urdf(path: str | Path) -> Platform:
+    """The :class:`Platform` embedded in a URDF written by :func:`write_urdf`."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("platform", str(path), "no such file")
+    platform = embedded_platform(parse_urdf_text(path.read_text(), str(path)), str(path))
+    if platform is None:
+        raise InputError(
+            "platform",
+            str(path),
+            "URDF has no <stewart_apc> description element (write it with write_urdf)",
+        )
+    return platform
+
+
+def embedded_platform(root: ET.Element, where: str) -> Platform | None:
+    """The description in the ``<stewart_apc>`` element of a parsed URDF, if it has one."""
+    element = root.find("stewart_apc")
+    if element is None:
+        return None
+    try:
+        data = tomllib.loads(element.text or "")
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError("urdf", where, f"malformed TOML in <stewart_apc>: {exc}") from None
+    return platform_from_dict(data, source=where)
+
+
+def parse_urdf_text(text: str, where: str) -> ET.Element:
+    """The ``<robot>`` element of a URDF text; one :class:`InputError` if it is not one."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise InputError("urdf", where, f"malformed XML: {exc}") from None
+    if root.tag != "robot":
+        raise InputError("urdf", where, f"root element is <{root.tag}>, expected <robot>")
+    return root

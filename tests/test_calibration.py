@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.trajectories import EXPERIMENT_CASES
 from stewart_apc.sim.calibration import (
     CASES,
@@ -26,7 +26,8 @@ from stewart_apc.sim.calibration import (
     save_calibration,
     with_parameters,
 )
-from stewart_apc.sim.experiment import TABLE_7, ExperimentSettings
+from stewart_apc.sim.experiment_settings import ExperimentSettings
+from stewart_apc.sim.table7 import TABLE_7
 from stewart_apc.sim.table7_figures import comparison_chart, tornado_chart
 
 # The runs are chaotic in their last digits: the same file on another machine (another

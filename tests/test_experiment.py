@@ -14,29 +14,27 @@ from scipy.spatial.transform import Rotation
 from stewart_apc.cli import main
 from stewart_apc.dynamics.rigid import platform_force
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import load_platform
 from stewart_apc.model.environment import StiffEnvironment
 from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.model.multibody import chain_state
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_angles, rotation_matrix
 from stewart_apc.model.trajectories import EXPERIMENT_CASES, LoadCase, platform_trajectory
 from stewart_apc.sim.ballscrew import (
-    DX,
-    STATE_SIZE,
+    Anchor,
     BallscrewParams,
+    PlantGeometry,
     ServoGains,
     contact_force,
+    held_tick,
     reanchor,
+    servo_state,
 )
-from stewart_apc.sim.experiment import (
-    ARCSEC,
-    SPECIMEN_STIFFNESS,
-    ExperimentSettings,
-    ReducedDynamics,
-    _dynamics_along,
-    plant_platform,
-    simulate_experiment,
-)
+from stewart_apc.sim.experiment import simulate_experiment
+from stewart_apc.sim.experiment_run import ARCSEC
+from stewart_apc.sim.experiment_settings import SPECIMEN_STIFFNESS, ExperimentSettings
+from stewart_apc.sim.plant_platform import plant_platform
+from stewart_apc.sim.reduced_dynamics import ReducedDynamics, dynamics_along
 
 # Shear x at 50 times the paper's speed: 3 s of protocol, three haversine cycles.
 FAST_SHEAR_X = EXPERIMENT_CASES["shear-x"].scaled(0.02)
@@ -89,35 +87,30 @@ def test_reanchoring_holds_the_legs_and_the_specimen_of_the_new_pose(platform):
     env = StiffEnvironment.from_edge(plant, list(SPECIMEN_STIFFNESS))
     home_R = rotation_matrix(plant.home[3:])
     r_e = np.asarray(plant.interaction_point, dtype=float)
-    s = np.zeros(STATE_SIZE)
+    s = servo_state()
     step = np.array([1e-3, -5e-4, -4e-4, 0.05, -0.1, 0.08])
-    s[DX : DX + 6] = step
-    anchor_t, anchor_R = plant.home[:3].copy(), home_R.copy()
-    held, J6, lengths = np.zeros(33), np.empty((6, 6)), np.empty(7)
-    held[18:24] = env.stiffness
-    reanchor(
-        s,
-        anchor_t,
-        anchor_R,
-        np.ascontiguousarray(plant.all_base_joints),
-        np.ascontiguousarray(plant.all_platform_joints),
-        r_e,
-        plant.home[:3] + home_R @ r_e,
-        home_R,
-        held,
-        J6,
-        lengths,
+    s.dx = step
+    anchor = Anchor(t=plant.home[:3].copy(), R=home_R.copy())
+    held = held_tick(7)
+    held.spec_stiffness = env.stiffness
+    geometry = PlantGeometry(
+        base_joints=np.ascontiguousarray(plant.all_base_joints),
+        platform_joints=np.ascontiguousarray(plant.all_platform_joints),
+        r_e=r_e,
+        home_point=plant.home[:3] + home_R @ r_e,
+        home_R=home_R,
     )
-    assert np.all(s[DX : DX + 6] == 0.0)
+    reanchor(s, anchor, geometry, held)
+    assert np.all(s.dx == 0.0)
     R = Rotation.from_rotvec(step[3:]).as_matrix() @ home_R
-    np.testing.assert_allclose(anchor_R, R, atol=1e-14)
+    np.testing.assert_allclose(anchor.R, R, atol=1e-14)
     pose = np.r_[plant.home[:3] + step[:3], rotation_angles(R)]
-    geometry = leg_geometry(plant, pose)
-    np.testing.assert_allclose(lengths, geometry.lengths[0], atol=1e-13)
-    np.testing.assert_allclose(J6, geometry.jacobian[0, :6], atol=1e-13)
-    np.testing.assert_allclose(held[6:12], geometry.jacobian[0, 6], atol=1e-13)
-    np.testing.assert_allclose(held[12:18], env.wrench(pose[None])[0], rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(held[30:33], R @ r_e, atol=1e-15)
+    legs = leg_geometry(plant, pose)
+    np.testing.assert_allclose(held.lengths, legs.lengths[0], atol=1e-13)
+    np.testing.assert_allclose(held.jacobian, legs.jacobian[0, :6], atol=1e-13)
+    np.testing.assert_allclose(held.redundant_row, legs.jacobian[0, 6], atol=1e-13)
+    np.testing.assert_allclose(held.spec_wrench, env.wrench(pose[None])[0], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(held.arm, R @ r_e, atol=1e-15)
 
 
 def test_dynamics_along_the_desired_path_interpolate_between_evaluations(platform):
@@ -126,7 +119,7 @@ def test_dynamics_along_the_desired_path_interpolate_between_evaluations(platfor
     # 10 ms ticks where bending x turns the platform fastest (a quarter period in)
     t = 25.0 + 0.01 * np.arange(41)
     pose, twist, _ = platform_trajectory(plant, EXPERIMENT_CASES["bending-x"], t)
-    mass, bias = _dynamics_along(dyn, pose, twist)
+    mass, bias = dynamics_along(dyn, pose, twist)
     for k in (0, 13, 40):
         now = dyn(pose[k], twist[k])
         # parts in 10^8 of the largest term, where the motion is fastest
@@ -354,7 +347,7 @@ def test_cli_writes_series_and_figure(tmp_path, capsys):
 
 
 def test_inner_space_redundant_leg_preloads_by_pulling(inner, upper):
-    from stewart_apc.sim.experiment import experiment_limits, redundant_params
+    from stewart_apc.sim.experiment_limits import experiment_limits, redundant_params
 
     assert experiment_limits(upper).redundant_sign == "compression"
     assert experiment_limits(inner).redundant_sign == "tension"

@@ -332,7 +332,8 @@ def register_experiment(sub: Subparsers) -> None:
 
 
 def run_experiment(args: argparse.Namespace) -> int:
-    from stewart_apc.sim.experiment import ExperimentSettings, simulate_experiment
+    from stewart_apc.sim.experiment import simulate_experiment
+    from stewart_apc.sim.experiment_settings import ExperimentSettings
 
     platform = platform_from_args(args)
     scale = args.duration_scale
@@ -400,7 +401,7 @@ def backlash_issues(summary: dict[str, Any]) -> list[str]:
 
 def table7_rows(summaries: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Each simulated summary beside the paper's Table 7 row for the same case and method."""
-    from stewart_apc.sim.experiment import TABLE_7
+    from stewart_apc.sim.table7 import TABLE_7
 
     rows = []
     for s in summaries:

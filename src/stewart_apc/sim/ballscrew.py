@@ -61,9 +61,9 @@ length :math:`l_0` the encoder was zeroed at, and
 encoder. The linear encoders' readings carry white noise of RMS :math:`\sigma_l` per sample
 before the count (:math:`l \to l + \sigma_l n`, :math:`n \sim N(0, 1)` from the compiled
 code's own generator, :func:`seed_kernel`), and the kernel keeps each leg's last
-:math:`l_d - \hat l` (the ``READING`` block) for the forward kinematics of the readings.
-The torque is held over the ``substeps`` plant steps of a control period (semi-implicit
-Euler).
+:math:`l_d - \hat l` (``reading`` of :data:`SERVO_STATE`) for the forward kinematics of
+the readings. The torque is held over the ``substeps`` plant steps of a control period
+(semi-implicit Euler).
 
 The kernel is compiled with floating-point reassociation and contraction (:data:`FAST`) and
 numpy's error model (no zero-division checks); the runs are chaotic in their last digits,
@@ -74,6 +74,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -84,41 +85,6 @@ from stewart_apc.errors import InputError
 # Floating-point reassociation and fused multiply-adds; no assumptions about NaN or inf
 # (the smallest-force tracker starts at inf).
 FAST = {"reassoc", "contract", "nsz", "arcp"}
-
-# Layout of the flat state vector: motor angle and rate, outer and inner integrals, the
-# encoder angle of the previous sample, the pose increment and the twist, the held torque,
-# the linear encoders' last error (l_d - reading); the last two are outputs of a sample.
-THETA, OMEGA, OUTER_I, INNER_I, THETA_PREV, DX, TWIST, TORQUE, READING = (6 * k for k in range(9))
-STATE_SIZE = 54
-
-# Layout of the packed parameter vector the kernel reads.
-(
-    P_LEAD,
-    P_INERTIA,
-    P_DAMPING,
-    P_COULOMB,
-    P_HALF_GAP,
-    P_STIFFNESS,
-    P_CONTACT_DAMPING,
-    P_TORQUE_LIMIT,
-    P_HERTZ,
-    P_MOTOR_COUNT,
-    P_LINEAR_COUNT,
-    P_RIPPLE,
-    P_RIPPLE_ORDER,
-    P_KPO,
-    P_KIO,
-    P_KPV,
-    P_KIV,
-    P_PERIOD,
-    P_SUBSTEPS,
-    P_LINEAR_NOISE,
-) = range(20)
-
-# Rows of the per-leg constants the kernel reads: the nut's offset (m), the length the linear
-# encoder was zeroed at (m), the phases of the linear and motor encoders within a count, and
-# the ripple's phase (rad).
-L_OFFSET, L_ZERO, L_LINEAR_PHASE, L_MOTOR_PHASE, L_RIPPLE_PHASE = range(5)
 
 
 @dataclass(frozen=True)
@@ -239,53 +205,194 @@ def _check_fields(value: BallscrewParams | ServoGains, positive: tuple[str, ...]
             raise InputError(f.name, v, "must not be negative")
 
 
-def pack_params(leg: BallscrewParams, gains: ServoGains) -> np.ndarray:
-    """The parameter vector the kernel reads (layout ``P_*``)."""
-    return np.array(
-        [
-            leg.lead,
-            leg.motor_inertia,
-            leg.motor_damping,
-            leg.coulomb_torque,
-            0.5 * leg.backlash,
-            leg.stiffness,
-            leg.damping,
-            leg.torque_limit,
-            leg.hertz_constant,
-            2.0 * math.pi / leg.motor_counts if leg.motor_counts > 0.0 else 0.0,
-            leg.linear_resolution,
-            leg.ripple_torque,
-            leg.ripple_cycles,
-            gains.position_kp,
-            gains.position_ki,
-            gains.velocity_kp,
-            gains.velocity_ki,
-            gains.period,
-            float(gains.substeps),
-            leg.linear_noise,
-        ]
+def _record(dtype: np.dtype[np.void]) -> np.record:
+    """One zeroed record of ``dtype``, its fields read and written by name (``r.lead``)."""
+    record: np.record = np.zeros(1, dtype=(np.record, dtype))[0]
+    return record
+
+
+KERNEL_PARAMS = np.dtype(
+    [
+        (name, np.int64 if name == "substeps" else np.float64)
+        for name in (
+            "lead",
+            "inertia",
+            "damping",
+            "coulomb",
+            "half_gap",
+            "stiffness",
+            "contact_damping",
+            "torque_limit",
+            "hertz",
+            "motor_count",
+            "linear_count",
+            "ripple",
+            "ripple_order",
+            "position_kp",
+            "position_ki",
+            "velocity_kp",
+            "velocity_ki",
+            "period",
+            "substeps",
+            "linear_noise",
+        )
+    ]
+)
+"""The constants the kernel reads (SI), from :func:`kernel_params`: the leg's
+(:class:`BallscrewParams`; ``half_gap`` half the backlash, ``hertz`` :math:`K_h`,
+``motor_count`` one motor-encoder count in rad, ``linear_count`` one linear-encoder count in
+m, ``ripple`` and ``ripple_order`` the ripple's torque and cycles per rev) and the servo's
+(:class:`ServoGains`; ``period`` the control period)."""
+
+
+def kernel_params(leg: BallscrewParams, gains: ServoGains) -> np.record:
+    """The :data:`KERNEL_PARAMS` record for ``leg`` under ``gains``."""
+    p = _record(KERNEL_PARAMS)
+    p.lead = leg.lead
+    p.inertia = leg.motor_inertia
+    p.damping = leg.motor_damping
+    p.coulomb = leg.coulomb_torque
+    p.half_gap = 0.5 * leg.backlash
+    p.stiffness = leg.stiffness
+    p.contact_damping = leg.damping
+    p.torque_limit = leg.torque_limit
+    p.hertz = leg.hertz_constant
+    p.motor_count = 2.0 * math.pi / leg.motor_counts if leg.motor_counts > 0.0 else 0.0
+    p.linear_count = leg.linear_resolution
+    p.ripple = leg.ripple_torque
+    p.ripple_order = leg.ripple_cycles
+    p.position_kp = gains.position_kp
+    p.position_ki = gains.position_ki
+    p.velocity_kp = gains.velocity_kp
+    p.velocity_ki = gains.velocity_ki
+    p.period = gains.period
+    p.substeps = gains.substeps
+    p.linear_noise = leg.linear_noise
+    return p
+
+
+LEG_CONSTANTS = np.dtype(
+    [
+        (name, np.float64, 6)
+        for name in ("offset", "zero", "linear_phase", "motor_phase", "ripple_phase")
+    ]
+)
+r"""Per leg (6,): the nut's ``offset`` :math:`n_{0,i}` (m), the length ``zero`` :math:`l_0`
+the linear encoder was zeroed at (m), the phases :math:`\phi_l`, :math:`\phi_m` of the
+linear and motor encoders within a count, and the ripple's phase :math:`\varphi_i` (rad)."""
+
+
+def leg_constants() -> np.record:
+    """A zeroed :data:`LEG_CONSTANTS` record."""
+    return _record(LEG_CONSTANTS)
+
+
+CARRIED = ("theta", "omega", "outer_integral", "inner_integral", "theta_prev", "dx", "twist")
+"""The fields of :data:`SERVO_STATE` a control sample carries to the next (the rest are its
+outputs)."""
+
+SERVO_STATE = np.dtype([(name, np.float64, 6) for name in (*CARRIED, "torque", "reading")])
+r"""What the kernel carries per leg (6,) and for the platform: motor angle and rate, the
+outer and inner loops' integrals, the motor encoder's reading of the previous sample, the
+pose increment ``dx`` from the tick's anchor and the twist; and a control sample's outputs,
+the held ``torque`` and the linear encoders' last error ``reading`` (:math:`l_d - \hat l`)."""
+
+
+def servo_state() -> np.record:
+    """A zeroed :data:`SERVO_STATE` record."""
+    return _record(SERVO_STATE)
+
+
+def held_tick(n_legs: int) -> np.record:
+    """A zeroed record of what the platform side holds over one tick (all in O, about o):
+    ``inv_mass`` (6, 6) :math:`M_{red}^{-1}`; ``bias`` (6,) :math:`h`; ``jacobian`` (6, 6)
+    legs 1-6; ``lengths`` (``n_legs`` = 6 + m,) at the anchor; ``redundant_row`` (6,)
+    :math:`J_7`; ``spec_wrench`` (6,) the specimen's wrench at ``r`` at the anchor;
+    ``spec_stiffness`` and ``spec_damping`` (6,); ``arm`` (3,) :math:`r = R_a r_e`."""
+    return _record(
+        np.dtype(
+            [
+                ("inv_mass", np.float64, (6, 6)),
+                ("bias", np.float64, 6),
+                ("jacobian", np.float64, (6, 6)),
+                ("lengths", np.float64, n_legs),
+                ("redundant_row", np.float64, 6),
+                ("spec_wrench", np.float64, 6),
+                ("spec_stiffness", np.float64, 6),
+                ("spec_damping", np.float64, 6),
+                ("arm", np.float64, 3),
+            ]
+        )
     )
 
 
-@dataclass(frozen=True)
-class HeldTick:
-    """What the platform side holds over one tick (all in O, about o).
+class ContactCounts(NamedTuple):
+    """What :func:`advance_tick` counts per leg (6,) across ticks: ``last_sign`` the last
+    non-zero sign of the leg's force, ``sign_changes``, ``loaded`` whether its flank was in
+    contact, ``openings`` (a loaded flank coming free), and ``min_abs`` (1,) the smallest
+    ``|f_i|`` of any leg."""
 
-    ``inv_mass`` (6, 6) :math:`M_{red}^{-1}`; ``bias`` (6,) :math:`h`; ``jacobian`` (6, 6)
-    legs 1-6; ``lengths`` (6,) at the anchor; ``redundant_row`` (6,) :math:`J_7`;
-    ``spec_wrench`` (6,) the specimen's wrench at ``r`` at the anchor; ``spec_stiffness`` and
-    ``spec_damping`` (6,); ``arm`` (3,) :math:`r = R_a r_e`.
-    """
+    last_sign: FloatArray
+    sign_changes: IntArray
+    loaded: BoolArray
+    openings: IntArray
+    min_abs: FloatArray
 
-    inv_mass: np.ndarray
-    bias: np.ndarray
-    jacobian: np.ndarray
-    lengths: np.ndarray
-    redundant_row: np.ndarray
-    spec_wrench: np.ndarray
-    spec_stiffness: np.ndarray
-    spec_damping: np.ndarray
-    arm: np.ndarray
+    @classmethod
+    def starting_from(cls, forces: FloatArray) -> ContactCounts:
+        """Nothing counted yet, the legs carrying ``forces``."""
+        return cls(
+            last_sign=np.sign(forces),
+            sign_changes=np.zeros(6, dtype=np.int64),
+            loaded=forces != 0.0,
+            openings=np.zeros(6, dtype=np.int64),
+            min_abs=np.array([np.inf]),
+        )
+
+    def restart(self) -> None:
+        """Forget what was counted; the signs and contacts carry on."""
+        self.sign_changes[:] = 0
+        self.openings[:] = 0
+        self.min_abs[0] = np.inf
+
+
+class SampleRecord(NamedTuple):
+    """Per kinematics sample (N, 6): the pose increment ``dx``, the leg forces, the
+    specimen's wrench at ``r`` and the linear encoders' ``reading`` error."""
+
+    dx: FloatArray
+    force: FloatArray
+    wrench: FloatArray
+    reading: FloatArray
+
+    @classmethod
+    def empty(cls, n: int) -> SampleRecord:
+        return cls(*(np.empty((n, 6)) for _ in cls._fields))
+
+    def rows(self, rows: slice) -> SampleRecord:
+        """The records of ``rows`` (views)."""
+        return SampleRecord(*(value[rows] for value in self))
+
+
+class PlantGeometry(NamedTuple):
+    """What :func:`reanchor` needs of the platform: its joints ``(6 + m, 3)`` in the base
+    (``base_joints``, in O) and on the platform (``platform_joints``, in o), the interaction
+    point ``r_e`` (3,) in o, its home position ``home_point`` (3,) in O and the home
+    orientation ``home_R`` (3, 3)."""
+
+    base_joints: FloatArray
+    platform_joints: FloatArray
+    r_e: FloatArray
+    home_point: FloatArray
+    home_R: FloatArray
+
+
+class Anchor(NamedTuple):
+    """The pose of o in O that the tick's increment ``dx`` starts from: ``t`` (3,) and
+    ``R`` (3, 3)."""
+
+    t: FloatArray
+    R: FloatArray
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
@@ -315,70 +422,68 @@ def _count(value: float, count: float, phase: float) -> float:
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
 def _servo(
-    s: FloatArray,
-    p: FloatArray,
-    legs: FloatArray,
+    s: np.record,
+    p: np.record,
+    legs: np.record,
     l_d: FloatArray,
     l_d_rate: FloatArray,
-    jacobian: FloatArray,
-    lengths: FloatArray,
+    held: np.record,
 ) -> None:
     """One control sample: both loops of every leg on the encoders' counts; the torque goes
-    to ``s[TORQUE:]`` and the motor encoder's reading to ``s[THETA_PREV:]``."""
-    lead, period = p[P_LEAD], p[P_PERIOD]
-    kpo, kio, kpv, kiv = p[P_KPO], p[P_KIO], p[P_KPV], p[P_KIV]
-    limit, q_l, q_m = p[P_TORQUE_LIMIT], p[P_LINEAR_COUNT], p[P_MOTOR_COUNT]
-    noise = p[P_LINEAR_NOISE]
-    ripple, cycles = p[P_RIPPLE], p[P_RIPPLE_ORDER]
+    to ``s.torque`` and the motor encoder's reading to ``s.theta_prev``."""
+    lead, period = p.lead, p.period
+    kpo, kio, kpv, kiv = p.position_kp, p.position_ki, p.velocity_kp, p.velocity_ki
+    limit, q_l, q_m = p.torque_limit, p.linear_count, p.motor_count
+    noise = p.linear_noise
+    ripple, cycles = p.ripple, p.ripple_order
+    jacobian, lengths, dx = held.jacobian, held.lengths, s.dx
     for i in range(6):
-        length = lengths[i] - legs[L_ZERO, i]
+        length = lengths[i] - legs.zero[i]
         for j in range(6):
-            length += jacobian[i, j] * s[DX + j]
+            length += jacobian[i, j] * dx[j]
         if noise != 0.0:
             length += noise * np.random.standard_normal()  # noqa: NPY002 (numba's generator)
-        reading = legs[L_ZERO, i] + _count(length, q_l, legs[L_LINEAR_PHASE, i])
+        reading = legs.zero[i] + _count(length, q_l, legs.linear_phase[i])
         error = l_d[i] - reading
-        s[READING + i] = error
-        s[OUTER_I + i] += period * error
-        v_ref = l_d_rate[i] + kpo * error + kio * s[OUTER_I + i]
-        angle = _count(s[THETA + i], q_m, legs[L_MOTOR_PHASE, i])
-        speed = (angle - s[THETA_PREV + i]) / period
-        s[THETA_PREV + i] = angle
+        s.reading[i] = error
+        s.outer_integral[i] += period * error
+        v_ref = l_d_rate[i] + kpo * error + kio * s.outer_integral[i]
+        angle = _count(s.theta[i], q_m, legs.motor_phase[i])
+        speed = (angle - s.theta_prev[i]) / period
+        s.theta_prev[i] = angle
         e_w = v_ref / lead - speed
-        integral = s[INNER_I + i] + period * e_w
+        integral = s.inner_integral[i] + period * e_w
         torque = kpv * e_w + kiv * integral
         if -limit <= torque <= limit:
-            s[INNER_I + i] = integral
+            s.inner_integral[i] = integral
         else:
             if (torque > 0.0) != (e_w > 0.0):
-                s[INNER_I + i] = integral
+                s.inner_integral[i] = integral
             torque = limit if torque > 0.0 else -limit
         # The ripple's phase moves by under 0.01 rad per control period at the
         # protocol's speeds: it is held with the command.
         if ripple != 0.0:
-            torque += ripple * math.sin(cycles * s[THETA + i] + legs[L_RIPPLE_PHASE, i])
-        s[TORQUE + i] = torque
+            torque += ripple * math.sin(cycles * s.theta[i] + legs.ripple_phase[i])
+        s.torque[i] = torque
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
 def _plant_step(
-    s: FloatArray,
-    p: FloatArray,
-    legs: FloatArray,
+    s: np.record,
+    p: np.record,
+    legs: np.record,
     dt: float,
     f7: float,
-    held_vec: FloatArray,
-    inv_mass: FloatArray,
-    jacobian: FloatArray,
-    lengths: FloatArray,
+    held: np.record,
     scratch: FloatArray,
 ) -> None:
     """One semi-implicit Euler step of motors and platform. ``scratch`` (18,) receives the
     leg forces (0:6) and the specimen wrench at ``r`` (6:12); 12:18 is the platform load."""
-    lead, inertia, damping, coulomb = p[P_LEAD], p[P_INERTIA], p[P_DAMPING], p[P_COULOMB]
-    half_gap, k, c, k_h = p[P_HALF_GAP], p[P_STIFFNESS], p[P_CONTACT_DAMPING], p[P_HERTZ]
-    # held_vec: bias 0:6, J7 6:12, specimen wrench 12:18, stiffness 18:24, damping 24:30,
-    # arm 30:33
+    lead, inertia, damping, coulomb = p.lead, p.inertia, p.damping, p.coulomb
+    half_gap, k, c, k_h = p.half_gap, p.stiffness, p.contact_damping, p.hertz
+    jacobian, lengths, inv_mass = held.jacobian, held.lengths, held.inv_mass
+    stiffness, damper, arm = held.spec_stiffness, held.spec_damping, held.arm
+    dx, twist = s.dx, s.twist
     forces = scratch[0:6]
     wrench = scratch[6:12]
     load = scratch[12:18]
@@ -386,30 +491,28 @@ def _plant_step(
         length = lengths[i]
         rate = 0.0
         for j in range(6):
-            length += jacobian[i, j] * s[DX + j]
-            rate += jacobian[i, j] * s[TWIST + j]
-        delta = lead * s[THETA + i] + legs[L_OFFSET, i] - length
-        f = contact_force(delta, lead * s[OMEGA + i] - rate, half_gap, k, c, k_h)
+            length += jacobian[i, j] * dx[j]
+            rate += jacobian[i, j] * twist[j]
+        delta = lead * s.theta[i] + legs.offset[i] - length
+        f = contact_force(delta, lead * s.omega[i] - rate, half_gap, k, c, k_h)
         forces[i] = f
-    rx, ry, rz = held_vec[30], held_vec[31], held_vec[32]
-    dpx, dpy, dpz = s[DX + 3], s[DX + 4], s[DX + 5]
-    wx, wy, wz = s[TWIST + 3], s[TWIST + 4], s[TWIST + 5]
+    rx, ry, rz = arm[0], arm[1], arm[2]
+    dpx, dpy, dpz = dx[3], dx[4], dx[5]
+    wx, wy, wz = twist[3], twist[4], twist[5]
     disp = (
-        s[DX + 0] + dpy * rz - dpz * ry,
-        s[DX + 1] + dpz * rx - dpx * rz,
-        s[DX + 2] + dpx * ry - dpy * rx,
+        dx[0] + dpy * rz - dpz * ry,
+        dx[1] + dpz * rx - dpx * rz,
+        dx[2] + dpx * ry - dpy * rx,
     )
     vel = (
-        s[TWIST + 0] + wy * rz - wz * ry,
-        s[TWIST + 1] + wz * rx - wx * rz,
-        s[TWIST + 2] + wx * ry - wy * rx,
+        twist[0] + wy * rz - wz * ry,
+        twist[1] + wz * rx - wx * rz,
+        twist[2] + wx * ry - wy * rx,
     )
     for j in range(3):
-        wrench[j] = held_vec[12 + j] - held_vec[18 + j] * disp[j] - held_vec[24 + j] * vel[j]
+        wrench[j] = held.spec_wrench[j] - stiffness[j] * disp[j] - damper[j] * vel[j]
         wrench[3 + j] = (
-            held_vec[15 + j]
-            - held_vec[21 + j] * s[DX + 3 + j]
-            - held_vec[27 + j] * s[TWIST + 3 + j]
+            held.spec_wrench[3 + j] - stiffness[3 + j] * dx[3 + j] - damper[3 + j] * twist[3 + j]
         )
     fx, fy, fz = wrench[0], wrench[1], wrench[2]
     load[0], load[1], load[2] = fx, fy, fz
@@ -417,7 +520,7 @@ def _plant_step(
     load[4] = wrench[4] + rz * fx - rx * fz
     load[5] = wrench[5] + rx * fy - ry * fx
     for j in range(6):
-        total = load[j] + held_vec[6 + j] * f7 - held_vec[j]
+        total = load[j] + held.redundant_row[j] * f7 - held.bias[j]
         for i in range(6):
             total += jacobian[i, j] * forces[i]
         load[j] = total
@@ -425,81 +528,68 @@ def _plant_step(
         acc = 0.0
         for m in range(6):
             acc += inv_mass[j, m] * load[m]
-        s[TWIST + j] += dt * acc
+        twist[j] += dt * acc
     for j in range(6):
-        s[DX + j] += dt * s[TWIST + j]
+        dx[j] += dt * twist[j]
     impulse = coulomb * dt / inertia
     for i in range(6):
-        torque = s[TORQUE + i] - damping * s[OMEGA + i] - lead * forces[i]
-        w = s[OMEGA + i] + dt * torque / inertia
+        torque = s.torque[i] - damping * s.omega[i] - lead * forces[i]
+        w = s.omega[i] + dt * torque / inertia
         if w > impulse:
             w -= impulse
         elif w < -impulse:
             w += impulse
         else:
             w = 0.0
-        s[OMEGA + i] = w
-        s[THETA + i] += dt * w
+        s.omega[i] = w
+        s.theta[i] += dt * w
 
 
 @njit(cache=True)
 def control_sample(
-    s: FloatArray,
-    p: FloatArray,
-    legs: FloatArray,
+    s: np.record,
+    p: np.record,
+    legs: np.record,
     l_d: FloatArray,
     l_d_rate: FloatArray,
     f7: float,
-    held_vec: FloatArray,
-    inv_mass: FloatArray,
-    jacobian: FloatArray,
-    lengths: FloatArray,
+    held: np.record,
 ) -> None:
     """One control period: servo, then ``substeps`` plant steps (for linearisation)."""
     scratch = np.empty(18)
-    _servo(s, p, legs, l_d, l_d_rate, jacobian, lengths)
-    n = int(p[P_SUBSTEPS])
-    dt = p[P_PERIOD] / n
+    _servo(s, p, legs, l_d, l_d_rate, held)
+    n = p.substeps
+    dt = p.period / n
     for _ in range(n):
-        _plant_step(s, p, legs, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch)
+        _plant_step(s, p, legs, dt, f7, held, scratch)
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
 def advance_tick(
-    s: FloatArray,
-    p: FloatArray,
-    legs: FloatArray,
+    s: np.record,
+    p: np.record,
+    legs: np.record,
     l_d: FloatArray,
     l_d_rate: FloatArray,
     f7_start: float,
     f7_end: float,
-    held_vec: FloatArray,
-    inv_mass: FloatArray,
-    jacobian: FloatArray,
-    lengths: FloatArray,
-    last_sign: FloatArray,
-    sign_changes: IntArray,
-    loaded: BoolArray,
-    openings: IntArray,
-    min_abs: FloatArray,
-    rec_dx: FloatArray,
-    rec_force: FloatArray,
-    rec_wrench: FloatArray,
-    rec_reading: FloatArray,
+    held: np.record,
+    counts: ContactCounts,
+    record: SampleRecord,
 ) -> None:
     """One tick: ``len(l_d)`` kinematics samples (1 kHz, desired lengths ``l_d`` and rates
-    held; ``legs`` the per-leg constants, rows ``L_*``), each ``samples`` control periods
-    of ``substeps`` plant steps. ``f7`` goes linearly from ``f7_start`` to ``f7_end``.
-    Counts each leg's sign changes into ``sign_changes`` (``last_sign`` carries the last
-    non-zero sign across ticks) and its contact openings, a loaded flank coming free, into
-    ``openings`` (``loaded`` carries whether it was in contact), keeps the smallest
-    ``|f_i|`` in ``min_abs[0]`` and records ``dx``, leg forces and the specimen wrench at
-    the end of each kinematics sample."""
+    held), each ``samples`` control periods of ``substeps`` plant steps. ``f7`` goes
+    linearly from ``f7_start`` to ``f7_end``. Counts each leg's sign changes and contact
+    openings into ``counts`` and keeps the smallest ``|f_i|`` there; ``record`` receives
+    ``dx``, leg forces, the specimen wrench and the readings' error at the end of each
+    kinematics sample."""
     scratch = np.empty(18)
     forces = scratch[0:6]
     wrench = scratch[6:12]
-    n_sub = int(p[P_SUBSTEPS])
-    period = p[P_PERIOD]
+    last_sign, sign_changes, loaded = counts.last_sign, counts.sign_changes, counts.loaded
+    openings, min_abs = counts.openings, counts.min_abs
+    n_sub = p.substeps
+    period = p.period
     dt = period / n_sub
     n_kin = l_d.shape[0]
     samples = int(1e-3 / period + 0.5)
@@ -507,10 +597,10 @@ def advance_tick(
     step = 0
     for m in range(n_kin):
         for _ in range(samples):
-            _servo(s, p, legs, l_d[m], l_d_rate[m], jacobian, lengths)
+            _servo(s, p, legs, l_d[m], l_d_rate[m], held)
             for _ in range(n_sub):
                 f7 = f7_start + (f7_end - f7_start) * (step + 0.5) / total
-                _plant_step(s, p, legs, dt, f7, held_vec, inv_mass, jacobian, lengths, scratch)
+                _plant_step(s, p, legs, dt, f7, held, scratch)
                 step += 1
                 for i in range(6):
                     f = forces[i]
@@ -532,10 +622,10 @@ def advance_tick(
                     if a < min_abs[0]:
                         min_abs[0] = a
         for j in range(6):
-            rec_dx[m, j] = s[DX + j]
-            rec_force[m, j] = forces[j]
-            rec_wrench[m, j] = wrench[j]
-            rec_reading[m, j] = s[READING + j]
+            record.dx[m, j] = s.dx[j]
+            record.force[m, j] = forces[j]
+            record.wrench[m, j] = wrench[j]
+            record.reading[m, j] = s.reading[j]
 
 
 @njit(cache=True)
@@ -545,44 +635,19 @@ def seed_kernel(seed: int) -> None:
     np.random.seed(seed)  # noqa: NPY002
 
 
-def held_vector(held: HeldTick) -> np.ndarray:
-    """The flat held-vector layout ``_plant_step`` reads."""
-    return np.concatenate(
-        [
-            held.bias,
-            held.redundant_row,
-            held.spec_wrench,
-            held.spec_stiffness,
-            held.spec_damping,
-            held.arm,
-        ]
-    )
-
-
 @njit(cache=True)
-def reanchor(
-    s: FloatArray,
-    anchor_t: FloatArray,
-    anchor_R: FloatArray,
-    base_joints: FloatArray,
-    platform_joints: FloatArray,
-    r_e: FloatArray,
-    home_p: FloatArray,
-    R_home: FloatArray,
-    held: FloatArray,
-    J6: FloatArray,
-    lengths: FloatArray,
-) -> None:
-    r"""Start a tick: fold the pose increment ``dx`` of ``s`` into the anchor
+def reanchor(s: np.record, anchor: Anchor, geometry: PlantGeometry, held: np.record) -> None:
+    r"""Start a tick: fold the pose increment ``s.dx`` into the anchor
     (:math:`t \mathrel{+}= dt`, :math:`R \leftarrow \mathrm{Rot}(d\phi) R`, Rodrigues) and
     zero it, then write what the tick holds at the new anchor: the legs' lengths and
     Jacobian rows (Eq. 4, :math:`[s_i, R b_i \times s_i]`, as
-    :func:`stewart_apc.model.kinematics.leg_geometry`) into ``lengths`` (6 + m,) and ``J6``
-    (legs 1-6) with the redundant row in ``held[6:12]``, and the specimen's wrench at
-    ``r = R r_e`` (``held[12:18]``, the stiffness in ``held[18:24]``; as
-    :meth:`stewart_apc.model.environment.StiffEnvironment.wrench`) with the arm ``r``
-    (``held[30:33]``). ``home_p`` is the interaction point's home position in O."""
-    px, py, pz = s[DX + 3], s[DX + 4], s[DX + 5]
+    :func:`stewart_apc.model.kinematics.leg_geometry`) into ``held.lengths`` (6 + m,),
+    ``held.jacobian`` (legs 1-6) and ``held.redundant_row``, and the specimen's wrench at
+    ``r = R r_e`` into ``held.spec_wrench`` (from ``held.spec_stiffness``; as
+    :meth:`stewart_apc.model.environment.StiffEnvironment.wrench`) with the arm ``r`` into
+    ``held.arm``."""
+    dx = s.dx
+    px, py, pz = dx[3], dx[4], dx[5]
     angle = math.sqrt(px * px + py * py + pz * pz)
     if angle < 1e-12:
         a, b = 1.0, 0.5
@@ -590,15 +655,16 @@ def reanchor(
         a, b = math.sin(angle) / angle, (1.0 - math.cos(angle)) / (angle * angle)
     K = np.array([[0.0, -pz, py], [pz, 0.0, -px], [-py, px, 0.0]])
     rot = np.eye(3) + a * K + b * (K @ K)
-    anchor_R[:, :] = rot @ anchor_R
+    anchor.R[:, :] = rot @ anchor.R
     for j in range(3):
-        anchor_t[j] += s[DX + j]
+        anchor.t[j] += dx[j]
     for j in range(6):
-        s[DX + j] = 0.0
-    R = anchor_R
+        dx[j] = 0.0
+    R = anchor.R
+    base_joints, platform_joints = geometry.base_joints, geometry.platform_joints
     for i in range(base_joints.shape[0]):
         rb = R @ platform_joints[i]
-        v = anchor_t + rb - base_joints[i]
+        v = anchor.t + rb - base_joints[i]
         length = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         u = v / length
         row = np.array(
@@ -611,19 +677,20 @@ def reanchor(
                 rb[0] * u[1] - rb[1] * u[0],
             ]
         )
-        lengths[i] = length
+        held.lengths[i] = length
         if i < 6:
-            J6[i] = row
+            held.jacobian[i] = row
         else:
-            held[6:12] = row
-    arm = R @ r_e
-    dp = anchor_t + arm - home_p
-    turn = R @ R_home.T
+            held.redundant_row[:] = row
+    arm = R @ geometry.r_e
+    dp = anchor.t + arm - geometry.home_point
+    turn = R @ geometry.home_R.T
     axis = np.array([turn[2, 1] - turn[1, 2], turn[0, 2] - turn[2, 0], turn[1, 0] - turn[0, 1]])
     sin2 = 0.5 * math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
     cos = 0.5 * (turn[0, 0] + turn[1, 1] + turn[2, 2] - 1.0)
     scale = 0.5 if sin2 < 1e-12 else 0.5 * math.atan2(sin2, cos) / sin2
+    stiffness = held.spec_stiffness
     for j in range(3):
-        held[12 + j] = -dp[j] * held[18 + j]
-        held[15 + j] = -axis[j] * scale * held[21 + j]
-        held[30 + j] = arm[j]
+        held.spec_wrench[j] = -dp[j] * stiffness[j]
+        held.spec_wrench[3 + j] = -axis[j] * scale * stiffness[3 + j]
+        held.arm[j] = arm[j]

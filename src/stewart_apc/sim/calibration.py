@@ -23,7 +23,7 @@ other's best cost.
 
 The fit lives in a versioned TOML beside the platform (:func:`calibration_path`), with its
 residuals; :func:`load_calibration` reads it back and :meth:`Calibration.settings` turns it
-into :class:`~stewart_apc.sim.experiment.ExperimentSettings`.
+into :class:`~stewart_apc.sim.experiment_settings.ExperimentSettings`.
 """
 
 from __future__ import annotations
@@ -46,14 +46,13 @@ from scipy.stats import qmc
 from stewart_apc.arrays import FloatArray
 from stewart_apc.config import FiniteFloat, PositiveFloat, Section, read_toml, validate
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import URDF_DIR, Platform, load_platform
+from stewart_apc.model.description import Platform
+from stewart_apc.model.platform_files import URDF_DIR, load_platform
 from stewart_apc.model.trajectories import EXPERIMENT_CASES, LoadCase
-from stewart_apc.sim.experiment import (
-    POSE_MEASUREMENTS,
-    TABLE_7,
-    ExperimentSettings,
-    simulate_experiment,
-)
+from stewart_apc.sim.experiment import simulate_experiment
+from stewart_apc.sim.experiment_run import ARCSEC
+from stewart_apc.sim.experiment_settings import POSE_MEASUREMENTS, ExperimentSettings
+from stewart_apc.sim.table7 import TABLE_7
 
 CASES = tuple(EXPERIMENT_CASES)
 UNSTABLE_RESIDUAL = 3.0
@@ -204,10 +203,8 @@ def run_job(platform: Platform, job: Job) -> CaseResult:
             raise
         nan = (math.nan,) * 6
         return CaseResult(job.case, job.preload, nan, nan, math.nan, 0, 0, math.nan, False)
-    actual = np.r_[_rms(run.actual_error[:, :3]) / 1e-6, _rms(run.actual_error[:, 3:]) / _ARCSEC]
-    encoders = np.r_[
-        _rms(run.encoder_error[:, :3]) / 1e-6, _rms(run.encoder_error[:, 3:]) / _ARCSEC
-    ]
+    actual = np.r_[_rms(run.actual_error[:, :3]) / 1e-6, _rms(run.actual_error[:, 3:]) / ARCSEC]
+    encoders = np.r_[_rms(run.encoder_error[:, :3]) / 1e-6, _rms(run.encoder_error[:, 3:]) / ARCSEC]
     return CaseResult(
         case=job.case,
         preload=job.preload,
@@ -218,9 +215,6 @@ def run_job(platform: Platform, job: Job) -> CaseResult:
         contact_openings=int(run.contact_openings.sum()),
         max_load=run.max_load,
     )
-
-
-_ARCSEC = math.pi / 180.0 / 3600.0
 
 
 def _rms(x: FloatArray) -> FloatArray:

@@ -17,8 +17,10 @@ from typing import Any
 import numpy as np
 
 from stewart_apc.arrays import FloatArray
-from stewart_apc.model.description import Platform, load_platform
+from stewart_apc.model.description import Platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.trajectories import EXPERIMENT_CASES
+from stewart_apc.preload.efficiency import AXES
 from stewart_apc.sim.calibration import (
     CASES,
     Calibration,
@@ -30,7 +32,7 @@ from stewart_apc.sim.calibration import (
     run_jobs,
     write_table,
 )
-from stewart_apc.sim.experiment import AXES, TABLE_7
+from stewart_apc.sim.table7 import TABLE_7
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from stewart_apc.model.description import Platform, load_platform
+from stewart_apc.model.description import Platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.trajectories import EXPERIMENT_CASES
 from stewart_apc.sim.calibration import (
     CASES,
@@ -30,7 +31,7 @@ from stewart_apc.sim.calibration import (
     run_jobs,
     write_table,
 )
-from stewart_apc.sim.experiment import ExperimentSettings
+from stewart_apc.sim.experiment_settings import ExperimentSettings
 
 Apply = Callable[[ExperimentSettings, float], ExperimentSettings]
 CYCLES = 1.0

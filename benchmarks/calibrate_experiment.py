@@ -19,7 +19,7 @@ from pathlib import Path
 from rich.console import Console
 
 from stewart_apc.cli.progress import progress_bar
-from stewart_apc.model.description import load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.sim.calibration import (
     calibrate,
     calibration_path,

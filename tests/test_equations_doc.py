@@ -6,7 +6,15 @@ import importlib
 
 import pytest
 
-from stewart_apc.cli.equations import DOC, EQUATIONS, implementations, references, render
+from stewart_apc.cli.equations import (
+    DOC,
+    EQUATIONS,
+    ROOT,
+    TABLES,
+    implementations,
+    references,
+    render,
+)
 
 
 def test_the_index_is_current():
@@ -21,14 +29,18 @@ def test_each_equation_has_exactly_one_implementation(number):
     assert len(found) == 1, f"Eq. {number}: {found or 'no implementation'}"
 
 
-def test_each_table_has_at_most_one_implementation():
-    found = [(i.kind, i.number) for i in implementations() if i.kind == "Table"]
-    assert len(found) == len(set(found))
-    assert {n for _, n in found} >= {5, 6, 7}
+def test_each_table_is_held_once_in_code_or_in_the_preset_data():
+    tables = [i for i in implementations() if i.kind == "Table"]
+    assert {i.number for i in tables} == set(TABLES)
+    in_code = [i.number for i in tables if not i.path.endswith(".toml")]
+    assert len(in_code) == len(set(in_code))
 
 
 def test_every_named_implementation_exists():
     for impl in implementations():
+        if impl.path.endswith(".toml"):
+            assert (ROOT / impl.path).is_file()
+            continue
         parts = impl.name.split(".")
         for cut in range(len(parts) - 1, 0, -1):
             try:

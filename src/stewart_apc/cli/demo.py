@@ -12,7 +12,8 @@ from stewart_apc.cli.common import console as make_console
 from stewart_apc.cli.efficiency import table3
 from stewart_apc.cli.simulate import summary_table, table7, table7_rows
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import Platform, load_platform
+from stewart_apc.model.description import Platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES
 from stewart_apc.preload.efficiency import AXES, full_range_sweep
 
@@ -93,7 +94,8 @@ def optimisation(console: Console, platform: Platform, out: Path) -> None:
 def experiment(console: Console, platform: Platform, out: Path) -> None:
     """Section 5: x shear, dead mass against APC (Table 7's row, Fig. 16), ten times the
     paper's speed; then without the dead mass, where leg 3's load crosses zero."""
-    from stewart_apc.sim.experiment import ExperimentSettings, simulate_experiment
+    from stewart_apc.sim.experiment import simulate_experiment
+    from stewart_apc.sim.experiment_settings import ExperimentSettings
     from stewart_apc.sim.plots import plot_experiment
 
     case = EXPERIMENT_CASES["shear-x"].scaled(0.1)

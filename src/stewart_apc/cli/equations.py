@@ -6,10 +6,12 @@ A function, class or method says what it implements in its docstring with a fiel
     :implements: Eq. 15
     :implements: Eqs. 19-21, Table 5
 
-and a module-level value (a parameter table) with a ``#: :implements: Table 5`` comment
-on the line above it. ``python -m stewart_apc.cli.equations`` writes ``docs/equations.md``
-from those lines; a test checks the file is current and that each of Eqs. 1-22 and the
-tables the code uses has exactly one implementation.
+a module-level value (a parameter table) with a ``#: :implements: Table 5`` comment on
+the line above it, and a preset platform TOML in ``urdf/`` with a ``# :implements:``
+comment line (the paper's geometry and parameter tables are data).
+``python -m stewart_apc.cli.equations`` writes ``docs/equations.md`` from those lines; a
+test checks the file is current, that each of Eqs. 1-22 has exactly one implementation and
+that each table is held once in code or in the preset data.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[3]
 SOURCES = (ROOT / "src", ROOT / "plugins")
 DOC = ROOT / "docs" / "equations.md"
-FIELD = re.compile(r"^\s*(?:#:\s*)?:implements:\s*(?P<refs>.+?)\s*$", re.M)
+FIELD = re.compile(r"^\s*(?:#:?\s*)?:implements:\s*(?P<refs>.+?)\s*$", re.M)
 REF = re.compile(r"(?P<kind>Eqs?|Tables?)\.?\s*(?P<numbers>[\d\s,\-]+)")
 
 # What each equation states (the paper's numbering), for the index.
@@ -94,6 +96,12 @@ def implementations() -> list[Implementation]:
             module = ".".join(path.relative_to(root).with_suffix("").parts)
             relative = path.relative_to(ROOT).as_posix()
             found += _in_module(ast.parse(path.read_text()), path, module, relative)
+    for path in sorted((ROOT / "urdf").glob("*.toml")):
+        relative = path.relative_to(ROOT).as_posix()
+        for field in FIELD.finditer(path.read_text()):
+            found += [
+                Implementation(k, n, relative, relative) for k, n in references(field["refs"])
+            ]
     return sorted(found, key=lambda i: (i.kind != "Eq", i.number, i.name))
 
 

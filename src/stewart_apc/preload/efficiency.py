@@ -215,7 +215,10 @@ def axis_span(platform: Platform, axis: str) -> tuple[float, float]:
 def full_range_sweep(platform: Platform, axis: str, step: float | None = None) -> EfficiencySweep:
     """A sweep over the whole reachable range of ``axis`` around home (stroke, joint-angle
     and conditioning limits), at ``step`` (default 1 mm or 0.25 deg, coarser when the span
-    would need more than :data:`MAX_POINTS` points)."""
+    would need more than :data:`MAX_POINTS` points).
+
+    :implements: Table 3
+    """
     step = step or (1.0 if axis.startswith("t") else 0.25)
     lo, hi = axis_span(platform, axis)
     first, last = math.ceil(lo / step), math.floor(hi / step)

@@ -99,7 +99,10 @@ class BacklashGuard:
     ) -> None:
         """Account one tick: legs 1-6 ``forces`` (N) under the measured preload, the task's
         leg ``sign`` (+1 compression), the measured ``preload`` and the preload ``error``
-        (N), the safe-zone ``margin`` (Eq. 18). Raises :class:`BacklashFault`."""
+        (N), the safe-zone ``margin`` (Eq. 18). Raises :class:`BacklashFault`.
+
+        :implements: Eq. 1
+        """
         s = self.settings
         signed = sign * forces
         leg = int(np.argmin(signed))

@@ -4,6 +4,7 @@ mass (DMP) and active preload control (APC), per load case of
 
 from __future__ import annotations
 
+#: :implements: Table 7
 TABLE_7 = {
     "shear-x": (100.0, (6.40, 4.92, 1.87, 6.02, 4.08, 6.23), (2.04, 1.19, 0.63, 1.27, 0.89, 1.70)),
     "shear-y": (120.0, (2.51, 6.40, 1.32, 4.17, 3.44, 3.52), (1.90, 2.61, 0.84, 2.03, 2.14, 1.85)),

@@ -11,7 +11,7 @@ import pytest
 import tomli_w
 
 from stewart_apc.cli import attach_negative_values, main
-from stewart_apc.model.platform_files import URDF_DIR
+from stewart_apc.model.presets import URDF_DIR
 
 NOT_UTF8 = b"\xff\xfe name = 1\n"
 

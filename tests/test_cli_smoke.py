@@ -18,7 +18,7 @@ import pytest
 from stewart_apc.cli import build_parser, main
 from stewart_apc.cli import common as cli_common
 from stewart_apc.cli.strategies import GROUP, installed_strategies, literal_summary
-from stewart_apc.model.platform_files import available_presets
+from stewart_apc.model.presets import available_presets
 from stewart_apc.preload.registry import available_strategies
 
 # Small sizes: a 2 Hz optimisation (61 ticks), a 1/200 experiment, one load case to compare.

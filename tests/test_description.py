@@ -9,7 +9,8 @@ import pytest
 from stewart_apc.config import MAX_TOML_BYTES
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import check_limits, platform_from_dict, platform_toml
-from stewart_apc.model.platform_files import URDF_DIR, available_presets, load_platform
+from stewart_apc.model.platform_files import load_platform
+from stewart_apc.model.presets import URDF_DIR, available_presets
 
 
 @pytest.fixture

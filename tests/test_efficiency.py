@@ -145,7 +145,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(capsys, argv, needle):
 
 
 def test_platform_accepts_a_toml_path(tmp_path, capsys):
-    from stewart_apc.model.platform_files import URDF_DIR
+    from stewart_apc.model.presets import URDF_DIR
 
     path = tmp_path / "mine.toml"
     path.write_text((URDF_DIR / "paper-inner.toml").read_text())

@@ -11,8 +11,9 @@ from stewart_apc.dynamics.rigid import RigidModel, platform_force
 from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.model.mjcf import write_mjcf
 from stewart_apc.model.multibody import chain_state
-from stewart_apc.model.platform_files import URDF_DIR, load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
+from stewart_apc.model.presets import URDF_DIR
 
 PRESETS = ["paper-upper", "paper-inner"]
 

@@ -22,8 +22,9 @@ import pytest
 
 from stewart_apc.dynamics import make_model
 from stewart_apc.model.mjcf import BALLAST
-from stewart_apc.model.platform_files import URDF_DIR, load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
+from stewart_apc.model.presets import URDF_DIR
 from stewart_apc.model.trajectories import LoadCase, platform_trajectory
 
 PRESETS = ["paper-upper", "paper-inner"]

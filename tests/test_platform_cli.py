@@ -22,7 +22,8 @@ from stewart_apc.cli.platform import (
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import platform_toml
 from stewart_apc.model.kinematics import check_workspace, leg_geometry
-from stewart_apc.model.platform_files import URDF_DIR, load_platform
+from stewart_apc.model.platform_files import load_platform
+from stewart_apc.model.presets import URDF_DIR
 
 NEW = ["platform", "new", *shlex.split(PAPER_ARGS)]
 

@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 from stewart_apc.errors import InputError
 from stewart_apc.model.kinematics import leg_geometry, leg_motion
 from stewart_apc.model.multibody import load_multibody, tree_state
-from stewart_apc.model.platform_files import URDF_DIR, load_platform, platform_from_urdf
+from stewart_apc.model.platform_files import load_platform, platform_from_urdf
+from stewart_apc.model.presets import URDF_DIR
 from stewart_apc.model.urdf import write_urdf
 
 PRESETS = ["paper-upper", "paper-inner"]

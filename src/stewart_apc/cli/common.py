@@ -22,11 +22,13 @@ import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import Platform
-from stewart_apc.model.platform_files import available_presets, load_platform
+from stewart_apc.model.presets import available_presets
 
-if TYPE_CHECKING:  # rich is imported when a command prints, not when its parser is built
+if TYPE_CHECKING:  # rich is imported when a command prints, not when its parser is built;
+    # the description layer (pydantic) when a command reads a platform
     from rich.console import Console
+
+    from stewart_apc.model.description import Platform
 
 Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 
@@ -74,6 +76,8 @@ def read_platform(spec: str, option: str) -> Platform:
     """:func:`load_platform`, with what a file can do wrong beyond its fields (bytes that
     are not UTF-8, nesting deeper than the parser goes, an integer no float holds, a path
     that cannot be read) as one :class:`InputError` naming ``option``."""
+    from stewart_apc.model.platform_files import load_platform
+
     try:
         return load_platform(spec)
     except UnicodeDecodeError as error:

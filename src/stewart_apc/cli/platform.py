@@ -26,8 +26,9 @@ from stewart_apc.config import reference_tables
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import Platform, PlatformFile, platform_from_dict, platform_toml
 from stewart_apc.model.kinematics import leg_geometry, workspace_violations
-from stewart_apc.model.platform_files import available_presets, load_platform
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import MM
+from stewart_apc.model.presets import available_presets
 
 DOCS_DIR = Path(__file__).resolve().parents[3] / "docs"
 DOCS = ("platform-toml.md", "rig-toml.md")

@@ -9,7 +9,8 @@ import sys
 from pathlib import Path
 
 from stewart_apc.model.mjcf import write_mjcf
-from stewart_apc.model.platform_files import URDF_DIR, available_presets, load_platform
+from stewart_apc.model.platform_files import load_platform
+from stewart_apc.model.presets import URDF_DIR, available_presets
 from stewart_apc.model.urdf import write_urdf
 
 

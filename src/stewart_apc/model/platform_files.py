@@ -15,12 +15,7 @@ from pathlib import Path
 from stewart_apc.config import read_toml
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import Platform, platform_from_dict
-
-URDF_DIR = Path(__file__).resolve().parents[3] / "urdf"
-
-
-def available_presets() -> list[str]:
-    return sorted(p.stem for p in URDF_DIR.glob("*.toml"))
+from stewart_apc.model.presets import URDF_DIR, available_presets
 
 
 def load_platform(spec: str | Path) -> Platform:

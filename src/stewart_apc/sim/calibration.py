@@ -47,7 +47,8 @@ from stewart_apc.arrays import FloatArray
 from stewart_apc.config import FiniteFloat, PositiveFloat, Section, read_toml, validate
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import Platform
-from stewart_apc.model.platform_files import URDF_DIR, load_platform
+from stewart_apc.model.platform_files import load_platform
+from stewart_apc.model.presets import URDF_DIR
 from stewart_apc.model.trajectories import EXPERIMENT_CASES, LoadCase
 from stewart_apc.sim.experiment import simulate_experiment
 from stewart_apc.sim.experiment_run import ARCSEC

@@ -49,7 +49,7 @@ HEAVY = (
     "scipy",
     "numba",
     "matplotlib",
-    "stewart_apc.dynamics.kernels",
+    "stewart_apc.model.compiled_geometry",
     "stewart_apc.dynamics",
     # the package itself is a docstring; listing reads its modules' source, imports none
     "stewart_apc_strategies.interval",

@@ -6,7 +6,10 @@ baseline solve the same list in the same run; the baseline is ``scipy.optimize.m
 (SLSQP) on Eqs. 16-18, once per sign pattern, keeping the cheaper feasible answer. The
 ``full_tick_rigid_interval`` entry is one whole control tick: the exact rigid model's
 ``(a, B)`` for one state, the problem and the interval solve, against the same tick with
-SLSQP. ``ratio`` is baseline / ours: how many times faster.
+SLSQP. ``ratio`` is baseline / ours: how many times faster. ``predictive`` plans over its
+default horizon: each problem carries a preview of its own ``(a, B)`` with the wrench
+growing by up to half over the horizon, the tick before it at the myopic optimum, and the
+sign pattern fixed by that optimum (as every tick after a run's first).
 
     python benchmarks/bench_strategies.py [--json] [--problems 200] [--repeats 5]
 """
@@ -25,10 +28,10 @@ from scipy.optimize import minimize
 from stewart_apc.dynamics.rigid import RigidModel
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.model.platform_files import load_platform
-from stewart_apc.preload.problem import PreloadProblem
+from stewart_apc.preload.problem import PreloadPreview, PreloadProblem
 from stewart_apc.preload.registry import available_strategies, load_strategy
 
-FIRST_PARTY = ("interval", "incremental", "qp", "lp")
+FIRST_PARTY = ("interval", "incremental", "qp", "lp", "predictive")
 
 
 def make_problems(n: int, seed: int = 7) -> list[PreloadProblem]:
@@ -94,11 +97,27 @@ def run(n_problems: int, repeats: int) -> dict:
     out = {}
     for name in [n for n in FIRST_PARTY if n in available_strategies()]:
         strategy = load_strategy(name)
-        work = ticks if name == "incremental" else problems
+        work = {"incremental": ticks, "predictive": previewed(problems, interval, strategy)}.get(
+            name, problems
+        )
         strategy.solve(work[0])
         us = median_us(strategy.solve, work, repeats)
         out[name] = figures(us, baseline)
     out["full_tick_rigid_interval"] = full_tick(interval, repeats)
+    return out
+
+
+def previewed(problems: list[PreloadProblem], interval, strategy) -> list[PreloadProblem]:
+    """Each problem with a forecast of ``preview_length`` ticks whose load grows by up to
+    half, starting from the myopic optimum."""
+    ahead = strategy.preview_length()
+    out = []
+    for k, p in enumerate(problems):
+        growth = np.linspace(1.0, 1.0 + 0.5 * (k % 3) / 2, ahead)
+        preview = PreloadPreview(p.a * growth[:, None], np.repeat(p.B[None], ahead, 0))
+        optimum = interval.solve(p)
+        sign = "compression" if optimum.leg_forces.sum() >= 0 else "tension"
+        out.append(dataclasses.replace(p, previous=optimum.preload, sign=sign, preview=preview))
     return out
 
 

@@ -11,8 +11,9 @@ from stewart_apc_strategies.interval import safe_intervals, scalar_model
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.errors import InputError
 from stewart_apc.model.platform_files import load_platform
-from stewart_apc.preload.problem import PreloadProblem, Status
+from stewart_apc.preload.problem import PreloadPreview, PreloadProblem, Status
 from stewart_apc.preload.registry import load_strategy
+from tests.data import THREE_LEGS, TWO_UPPER, spec_id
 
 PLATFORMS = {name: load_platform(name) for name in ("paper-upper", "paper-inner")}
 MODELS = {name: StaticModel(p) for name, p in PLATFORMS.items()}
@@ -21,6 +22,7 @@ QP = load_strategy("qp")
 LP_TOTAL = load_strategy("lp", objective="total")
 LP_MINMAX = load_strategy("lp", objective="minmax")
 INCREMENTAL = load_strategy("incremental")
+PREDICTIVE = load_strategy("predictive")
 TOL = 1e-5  # newtons: solver tolerances are ~1e-9 of max_force
 
 
@@ -99,9 +101,9 @@ SLOW = settings(max_examples=60, deadline=None, suppress_health_check=[HealthChe
 
 @SLOW
 @given(problems())
-def test_interval_qp_and_lp_keep_every_leg_in_the_safe_zone(problem):
+def test_interval_qp_lp_and_predictive_keep_every_leg_in_the_safe_zone(problem):
     assume(feasible(problem))
-    for strategy in (INTERVAL, QP, LP_TOTAL, LP_MINMAX):
+    for strategy in (INTERVAL, QP, LP_TOTAL, LP_MINMAX, PREDICTIVE):
         solution = strategy.solve(problem)
         assert solution.status is Status.OPTIMAL, strategy.name
         assert_satisfies_every_constraint(problem, solution)
@@ -115,6 +117,32 @@ def test_interval_and_qp_agree_on_the_optimum_of_eq16(problem):
     qp = QP.solve(problem)
     assert qp.cost == pytest.approx(exact.cost, rel=1e-6)
     np.testing.assert_allclose(qp.preload, exact.preload, rtol=1e-6, atol=1e-3)
+
+
+@SLOW
+@given(problems(), st.floats(0.5, 2.0), st.integers(1, 40))
+def test_predictive_with_a_preview_issues_a_command_safe_for_the_current_tick(
+    problem, growth, ahead
+):
+    assume(feasible(problem))
+    # A forecast whose load grows (or shrinks) by ``growth`` over the preview.
+    scales = np.linspace(1.0, growth, ahead)
+    preview = PreloadPreview(problem.a * scales[:, None], np.repeat(problem.B[None], ahead, 0))
+    solution = load_strategy("predictive").solve(dataclasses.replace(problem, preview=preview))
+    assert solution.status in (Status.OPTIMAL, Status.SAFE)
+    assert_satisfies_every_constraint(problem, solution)
+
+
+@SLOW
+@given(problems(), st.floats(-4100, 4100), st.booleans())
+def test_predictive_without_a_preview_answers_as_the_myopic_qp(problem, previous, window):
+    tick = dataclasses.replace(problem, previous=np.array([previous]), step_limit=window)
+    qp = QP.solve(tick)
+    predictive = PREDICTIVE.solve(tick)
+    assert predictive.strategy == "predictive"
+    assert predictive.status is qp.status
+    assert predictive.cost == pytest.approx(qp.cost, rel=1e-6)
+    np.testing.assert_allclose(predictive.preload, qp.preload, rtol=1e-6, atol=1e-3)
 
 
 @SLOW
@@ -201,7 +229,7 @@ def test_infeasible_problems_report_the_least_violating_preload(problem):
     assert interval.status is Status.INFEASIBLE
     assert interval.violation_N == pytest.approx(best, rel=1e-3, abs=0.5)
     assert interval.violation_N <= best + 1e-9
-    for strategy in (QP, LP_TOTAL, LP_MINMAX):
+    for strategy in (QP, LP_TOTAL, LP_MINMAX, PREDICTIVE):
         solution = strategy.solve(problem)
         assert solution.status is Status.INFEASIBLE, strategy.name
         assert solution.violation_N == pytest.approx(interval.violation_N, rel=1e-5, abs=TOL)
@@ -222,6 +250,7 @@ def test_interval_with_a_step_limit_moves_at_most_dmax(problem, previous):
         assert_satisfies_every_constraint(problem, solution)
         qp = QP.solve(tick)
         assert qp.cost == pytest.approx(solution.cost, rel=1e-6)
+        assert PREDICTIVE.solve(tick).cost == pytest.approx(solution.cost, rel=1e-6)
     elif solution.status is Status.DANGER:
         assert feasible(problem)
 
@@ -238,6 +267,7 @@ def test_qp_and_lp_handle_two_redundant_legs(b, a):
     lp = LP_TOTAL.solve(problem)
     assert qp.status is Status.OPTIMAL and lp.status is Status.OPTIMAL
     assert_satisfies_every_constraint(problem, qp)
+    assert_satisfies_every_constraint(problem, PREDICTIVE.solve(problem))
     assert_satisfies_every_constraint(problem, lp)
     assert qp.cost <= lp.cost * (1 + 1e-6)
 
@@ -257,6 +287,8 @@ def test_smoothing_pulls_the_qp_towards_the_previous_preload(upper):
         ("qp", {"solver": "no-such-backend"}, "solver"),
         ("qp", {"smoothing": -1.0}, "smoothing"),
         ("lp", {"objective": "median"}, "objective"),
+        ("predictive", {"solver": "no-such-backend"}, "solver"),
+        ("predictive", {"horizon": 0}, "horizon"),
     ],
 )
 def test_bad_strategy_options_name_the_field(name, options, field):
@@ -277,3 +309,62 @@ def test_scalar_strategies_refuse_two_redundant_legs(name):
     problem = PreloadProblem(np.ones(6), np.ones((6, 2)), PLATFORMS["paper-upper"].limits)
     with pytest.raises(InputError, match="m = 1"):
         load_strategy(name).solve(problem)
+
+
+SEVERAL_LEGS = {spec_id(spec): load_platform(spec) for spec in (TWO_UPPER, THREE_LEGS)}
+
+
+@st.composite
+def several_leg_problems(draw):
+    """Problems of the test platforms with two and three redundant legs, posed as
+    :func:`problems` poses the presets'."""
+    platform = SEVERAL_LEGS[draw(st.sampled_from(sorted(SEVERAL_LEGS)))]
+    offset = np.array(
+        [draw(st.floats(-15, 15)) * 1e-3 for _ in range(3)]
+        + [np.radians(draw(st.floats(-4, 4))) for _ in range(3)]
+    )
+    wrench = np.array(
+        [draw(st.floats(-400, 400)) for _ in range(3)]
+        + [draw(st.floats(-30, 30)) for _ in range(3)]
+    )
+    affine = StaticModel(platform).affine(platform.home + offset, wrench=wrench)
+    return PreloadProblem.from_affine(affine, platform.limits)
+
+
+@SLOW
+@given(several_leg_problems())
+def test_qp_and_lp_solve_platforms_with_two_and_three_redundant_legs(problem):
+    qp = QP.solve(problem)
+    assert qp.preload.shape == (problem.m,)
+    for strategy in (QP, LP_TOTAL, LP_MINMAX):
+        solution = strategy.solve(problem)
+        assert solution.status is Status.OPTIMAL, strategy.name
+        assert_satisfies_every_constraint(problem, solution)
+    assert qp.cost <= LP_TOTAL.solve(problem).cost * (1 + 1e-6)
+    # Eq. 16: no safe preload on a grid about the qp's answer costs less
+    steps = np.array([-25.0, -5.0, -1.0, 0.0, 1.0, 5.0, 25.0])
+    grid = qp.preload + np.stack(np.meshgrid(*[steps] * problem.m), -1).reshape(-1, problem.m)
+    forces = problem.a + grid @ problem.B.T
+    lo, hi = problem.safe_bounds
+    safe = np.zeros(len(grid), dtype=bool)
+    for sigma in problem.patterns:
+        safe |= np.all((sigma * forces >= lo) & (sigma * forces <= hi), axis=1)
+    in_range = np.zeros(grid.shape, dtype=bool)
+    for r_lo, r_hi in problem.redundant_ranges:
+        in_range |= (grid >= r_lo) & (grid <= r_hi)
+    safe &= in_range.all(axis=1)
+    cost = np.sqrt((forces**2).sum(axis=1) + (grid**2).sum(axis=1))
+    assert cost[safe].min() >= qp.cost - TOL
+
+
+@pytest.mark.parametrize("name", ["interval", "incremental"])
+@pytest.mark.parametrize("spec", [TWO_UPPER, THREE_LEGS], ids=spec_id)
+def test_scalar_strategies_refuse_a_platform_with_several_redundant_legs_by_name(name, spec):
+    platform = load_platform(spec)
+    affine = StaticModel(platform).affine(platform.home)
+    problem = PreloadProblem.from_affine(affine, platform.limits)
+    with pytest.raises(InputError) as err:
+        load_strategy(name).solve(problem)
+    assert err.value.field == "B"
+    assert f"the {name} strategy" in err.value.reason
+    assert f"m = {platform.n_redundant}" in err.value.reason

@@ -149,7 +149,7 @@ def test_installed_strategy_is_listed_with_its_distribution(installed):
     listed = {s["name"]: s for s in json.loads(cli("strategies", "--json"))}
     assert listed["fixed"]["distribution"] == installed
     assert listed["fixed"]["summary"].startswith("a constant redundant preload")
-    assert {"interval", "qp", "lp", "incremental"} <= set(listed)
+    assert {"interval", "qp", "lp", "incremental", "predictive"} <= set(listed)
     assert "fixed" in cli("strategies")
 
 

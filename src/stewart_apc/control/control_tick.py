@@ -30,7 +30,13 @@ from stewart_apc.control.force_control import ForceController
 from stewart_apc.control.redundant_leg import RedundantLegParams
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import ActuatorLimits
-from stewart_apc.preload.problem import PreloadProblem, PreloadSolution, Status, Strategy
+from stewart_apc.preload.problem import (
+    PreloadPreview,
+    PreloadProblem,
+    PreloadSolution,
+    Status,
+    Strategy,
+)
 from stewart_apc.preload.safe_zone import inside_redundant_range, safe_margin
 
 if TYPE_CHECKING:  # the models' package loads Pinocchio; a tick only calls one it is given
@@ -88,9 +94,11 @@ def solve_preload(
     limits: ActuatorLimits,
     previous: FloatArray | None,
     sign: str,
+    preview: PreloadPreview | None = None,
 ) -> tuple[PreloadSolution, PreloadProblem, str]:
-    """One optimiser step: the solution, its problem and the sign pattern from now on."""
-    problem = PreloadProblem(a, B, limits, previous, sign)
+    """One optimiser step: the solution, its problem and the sign pattern from now on.
+    ``preview`` forecasts the ticks that follow, for a strategy that plans over them."""
+    problem = PreloadProblem(a, B, limits, previous, sign, preview=preview)
     solution = strategy.solve(problem)
     if sign == "auto":
         # Eq. 1 fixes each leg's sign for the whole task: the first tick chooses it.

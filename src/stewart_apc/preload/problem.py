@@ -21,6 +21,10 @@ signs it may take. Strategies implement :class:`Strategy` and are plugins
 (:mod:`~stewart_apc.preload.safe_zone`), split the redundant range at its sign gap
 (:mod:`~stewart_apc.preload.sign_boxes`) and find the least violating preload
 (:mod:`~stewart_apc.preload.least_violation`).
+
+A problem may carry a :class:`PreloadPreview`: the affine models of the ticks to come, known
+in advance when the trajectory is prescribed. Strategies that plan over a horizon read it
+(:meth:`Strategy.preview_length` says how many ticks they want); the others ignore it.
 """
 
 from __future__ import annotations
@@ -60,6 +64,31 @@ class Status(enum.Enum):
 
 
 @dataclass(frozen=True)
+class PreloadPreview:
+    """The forecast ``f = a_j + B_j f_r`` of the ticks after the current one, nearest first:
+    ``a`` (H, 6) and ``B`` (H, 6, m), from the prescribed trajectory and the environment
+    model (or the last cycle of a repeated test)."""
+
+    a: FloatArray
+    B: FloatArray
+
+    def __post_init__(self) -> None:
+        a = _finite_array(self.a, "preview.a")
+        B = _finite_array(self.B, "preview.B")
+        if a.ndim != 2 or a.shape[1] != 6:
+            raise InputError("preview.a", f"shape {a.shape}", "expected shape (H, 6)")
+        if B.ndim != 3 or B.shape[:2] != a.shape or B.shape[2] < 1:
+            raise InputError(
+                "preview.B", f"shape {B.shape}", f"expected shape ({a.shape[0]}, 6, m)"
+            )
+        object.__setattr__(self, "a", a)
+        object.__setattr__(self, "B", B)
+
+    def __len__(self) -> int:
+        return int(self.a.shape[0])
+
+
+@dataclass(frozen=True)
 class PreloadProblem:
     """One tick of Eqs. 16-18: ``f = a + B f_r`` with the limits and the previous preload.
 
@@ -67,8 +96,9 @@ class PreloadProblem:
     or ``"tension"`` one. ``previous`` is last tick's preload (``None`` before the first
     tick: strategies then start from ``limits.initial``). ``step_limit`` bounds
     ``|f_r - previous|`` by ``limits.step`` when true; ``None`` leaves it to the strategy's
-    own default (:attr:`Strategy.step_limit_default`). :meth:`solution` evaluates the cost of
-    Eq. 16 and the margin of Eq. 18 of a preload.
+    own default (:attr:`Strategy.step_limit_default`). ``preview`` optionally forecasts the
+    ticks that follow (:class:`PreloadPreview`); ``None`` poses this tick alone.
+    :meth:`solution` evaluates the cost of Eq. 16 and the margin of Eq. 18 of a preload.
 
     :implements: Eqs. 16, 17
     """
@@ -79,6 +109,7 @@ class PreloadProblem:
     previous: FloatArray | None = None
     sign: str = "auto"
     step_limit: bool | None = None
+    preview: PreloadPreview | None = None
     patterns: tuple[float, ...] = field(init=False, repr=False, compare=False)
     redundant_ranges: tuple[tuple[float, float], ...] = field(init=False, repr=False, compare=False)
 
@@ -100,6 +131,16 @@ class PreloadProblem:
             raise InputError("sign", self.sign, f"must be one of {', '.join(SIGN_PATTERNS)}")
         if self.step_limit not in (None, True, False):
             raise InputError("step_limit", self.step_limit, "must be true, false or None")
+        preview = self.preview
+        if preview is not None:
+            if not isinstance(preview, PreloadPreview):
+                raise InputError("preview", preview, "must be a PreloadPreview or None")
+            if preview.B.shape[2] != B.shape[1]:
+                raise InputError(
+                    "preview.B",
+                    f"shape {preview.B.shape}",
+                    f"expected m = {B.shape[1]} redundant legs to match B",
+                )
         check_limits(self.limits)
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "B", B)
@@ -115,6 +156,7 @@ class PreloadProblem:
         previous: FloatArray | None = None,
         sign: str = "auto",
         step_limit: bool | None = None,
+        preview: PreloadPreview | None = None,
     ) -> PreloadProblem:
         """The problem for one sample (``N = 1``) of a dynamics model's output."""
         if len(affine_sample) != 1:
@@ -123,7 +165,9 @@ class PreloadProblem:
                 f"N = {len(affine_sample)}",
                 "expected one sample (N = 1); index the batch first, e.g. affine[k]",
             )
-        return cls(affine_sample.a[0], affine_sample.B[0], limits, previous, sign, step_limit)
+        return cls(
+            affine_sample.a[0], affine_sample.B[0], limits, previous, sign, step_limit, preview
+        )
 
     @property
     def m(self) -> int:
@@ -250,6 +294,11 @@ class Strategy(ABC):
     @abstractmethod
     def solve(self, problem: PreloadProblem) -> PreloadSolution:
         """The preload for one tick."""
+
+    def preview_length(self) -> int:
+        """How many ticks after the current one the strategy plans over: the length of the
+        :class:`PreloadPreview` a caller that knows the trajectory should pass (0: none)."""
+        return 0
 
 
 _PATTERNS = {"auto": (1.0, -1.0), "compression": (1.0,), "tension": (-1.0,)}

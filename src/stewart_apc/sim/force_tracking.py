@@ -5,7 +5,8 @@ The optimisation simulation (Section 4.2) gives the desired preload :math:`f_{7d
 controller has to follow it while the platform moves the leg's MSD piston by
 :math:`x_s(t)`, the leg's length change (the platform is taken to track its trajectory, as
 in the paper). The tracking error loads legs 1-6 through the preload ratios:
-:math:`\Delta f_i = b_i (f_7 - f_{7d})`.
+:math:`\Delta f_i = b_i (f_7 - f_{7d})`. A strategy that plans ahead gets its preview of the
+trajectory from the optimisation run (:func:`~stewart_apc.sim.optimisation.simulate_optimisation`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 from stewart_apc.arrays import BoolArray, FloatArray
 from stewart_apc.control.force_control import RedundantLegLoop
 from stewart_apc.control.redundant_leg import RedundantLegParams, leg_parameters
+from stewart_apc.errors import InputError
 from stewart_apc.model.description import Platform
 from stewart_apc.model.kinematics import leg_geometry, leg_motion
 from stewart_apc.model.trajectories import LoadCase, platform_trajectory
@@ -29,8 +31,10 @@ from stewart_apc.sim.optimisation import OptimisationRun, simulate_optimisation
 @dataclass(frozen=True)
 class ForceTrackingRun:
     """``t`` (N,), desired and achieved preload ``f_7d``, ``f_7`` (N,), the induced error
-    on legs 1-6 ``leg_error`` (N, 6). ``window`` is the span the figures are taken over:
-    the second cycle of the load case, past the start-up ramp, as Fig. 12 shows it."""
+    on legs 1-6 ``leg_error`` (N, 6), the forces legs 1-6 carry under the achieved preload
+    ``leg_forces`` (N, 6) and the optimiser's solve times ``solve_us`` (N,). ``window`` is
+    the span the figures are taken over: the second cycle of the load case, past the
+    start-up ramp, as Fig. 12 shows it."""
 
     case: str
     strategy: str
@@ -38,6 +42,8 @@ class ForceTrackingRun:
     f_7d: FloatArray
     f_7: FloatArray
     leg_error: FloatArray
+    leg_forces: FloatArray
+    solve_us: FloatArray
     window: tuple[float, float]
 
     @property
@@ -67,7 +73,15 @@ def simulate_force_tracking(
     params: RedundantLegParams | None = None,
     optimisation: OptimisationRun | None = None,
 ) -> ForceTrackingRun:
-    """Track the preload of ``case``'s optimisation run with the redundant-leg loop."""
+    """Track the preload of ``case``'s optimisation run with the redundant-leg loop (one
+    redundant leg: a platform with more raises :class:`InputError`)."""
+    if platform.n_redundant != 1:
+        raise InputError(
+            "platform",
+            platform.name,
+            "the force-tracking simulation models one redundant leg (m = 1); this platform "
+            f"has m = {platform.n_redundant}",
+        )
     run = optimisation or simulate_optimisation(platform, case, strategy)
     params = params or leg_parameters(platform)
     tick = float(run.t[1] - run.t[0])
@@ -84,12 +98,15 @@ def simulate_force_tracking(
         # The load stud's reading at the start of the tick closes the force loop.
         measured = f_7[k] = loop.step(f_7d[k], x_s[k], x_s[k], v_s[k], a_s[k], measured)
     B = preload_ratios(platform, pose)[:, :, 0]
+    leg_error = B * (f_7 - f_7d)[:, None]
     return ForceTrackingRun(
         case=case.name,
         strategy=run.strategy,
         t=run.t,
         f_7d=f_7d,
         f_7=f_7,
-        leg_error=B * (f_7 - f_7d)[:, None],
+        leg_error=leg_error,
+        leg_forces=run.leg_forces + leg_error,
+        solve_us=run.solve_us,
         window=(1.0 / case.frequency, min(2.0, case.cycles) / case.frequency),
     )

@@ -6,6 +6,9 @@ dynamics model turns them into the affine model :math:`f = a + B f_r` in one bat
 the paper, Eq. 15 with the measured wrench). The strategy then runs tick by tick through
 the runtime's own :func:`~stewart_apc.control.control_tick.solve_preload`, on the *measured*
 wrench (optional load-cell noise and a one-tick delay), while the legs feel the *true* one.
+A strategy that plans ahead (:meth:`~stewart_apc.preload.problem.Strategy.preview_length`)
+gets the forecast of the ticks to come: the prescribed trajectory through the environment
+model, that is, the true affine model, noise-free.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from stewart_apc.errors import InputError
 from stewart_apc.model.description import Platform
 from stewart_apc.model.environment import StiffEnvironment
 from stewart_apc.model.trajectories import LoadCase, platform_trajectory
-from stewart_apc.preload.problem import Status, Strategy
+from stewart_apc.preload.problem import PreloadPreview, Status, Strategy
 from stewart_apc.timeseries import POSE_COLUMNS, WRENCH_COLUMNS, Columns
 
 # Table 4's stiffness is lost. These values (N/mm, N*m/deg) make the x-shear case's optimal
@@ -142,10 +145,16 @@ def simulate_optimisation(
     solve_preload(strategy, seen.a[0], seen.B[0], platform.limits, None, "auto")
     previous = None
     sign = "auto"
+    ahead = strategy.preview_length()
     for k in range(n):
         started = time.perf_counter()
+        preview = (
+            PreloadPreview(true.a[k + 1 : k + 1 + ahead], true.B[k + 1 : k + 1 + ahead])
+            if ahead
+            else None
+        )
         solution, _, sign = solve_preload(
-            strategy, seen.a[k], seen.B[k], platform.limits, previous, sign
+            strategy, seen.a[k], seen.B[k], platform.limits, previous, sign, preview
         )
         solve_us[k] = (time.perf_counter() - started) * 1e6
         preload[k] = previous = solution.preload

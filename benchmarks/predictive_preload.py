@@ -1,0 +1,123 @@
+"""Predictive preload at a 5 N safety margin against the myopic strategies at 20 N.
+
+Every Section 4.2 load case on both paper presets, through the force-tracking simulation
+(the optimiser's preload, then the redundant leg's force loop following it): what matters is
+the preload the leg *reaches*, so the leg forces counted are ``a + B f_7`` with the tracked
+``f_7``. The threshold is the paper's rig value, ``f_bt = 80 N``. ``predictive`` plans with
+the force loop's identified discrete model (the linearised loop of the simulation) at
+``f_sm = 5 N``; ``interval`` and ``incremental`` run at ``f_sm = 20 N`` (the paper's margin
+"to compensate the delay") and, for reference, ``interval`` at 5 N. The same again at 10x
+speed (``LoadCase.scaled``).
+
+Per run: ticks with some tracked leg force below ``f_bt`` (or past ``f_max``, or of the
+wrong sign), sign changes of any leg's tracked force, mean and peak ``|f_7d|`` and the
+median solve time.
+
+    python benchmarks/predictive_preload.py [--json] [--cases shear-x,...] [--solver clarabel]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from typing import Any
+
+import numpy as np
+
+from stewart_apc.control.force_control import closed_loop_matrices
+from stewart_apc.control.redundant_leg import leg_parameters
+from stewart_apc.model.description import Platform
+from stewart_apc.model.platform_files import load_platform
+from stewart_apc.model.trajectories import OPTIMISATION_CASES, LoadCase
+from stewart_apc.preload.problem import Strategy
+from stewart_apc.preload.registry import load_strategy
+from stewart_apc.sim.force_tracking import simulate_force_tracking
+
+THRESHOLD = 80.0
+PRESETS = ("paper-upper", "paper-inner")
+SPEEDS = (1.0, 10.0)
+
+
+def tracked_figures(platform: Platform, case: LoadCase, strategy: Strategy) -> dict[str, Any]:
+    """One force-tracking run of ``strategy`` on ``case``, counted on the tracked forces."""
+    run = simulate_force_tracking(platform, case, strategy)
+    forces = run.leg_forces
+    sign = 1.0 if forces[0].sum() >= 0 else -1.0
+    signed = sign * forces
+    lim = platform.limits
+    below = np.any((signed < lim.threshold) | (signed > lim.max_force), axis=1)
+    flips = np.any(np.diff(np.sign(forces), axis=0) != 0, axis=1)
+    return {
+        "ticks": len(run.t),
+        "ticks_below_fbt": int(below.sum()),
+        "sign_changes": int(flips.sum()),
+        "min_tracked_leg_N": round(float(signed.min()), 2),
+        "mean_preload_N": round(float(np.abs(run.f_7d).mean()), 1),
+        "peak_preload_N": round(float(np.abs(run.f_7d).max()), 1),
+        "solve_us_median": round(float(np.median(run.solve_us)), 1),
+    }
+
+
+def contenders(platform: Platform, solver: str) -> list[tuple[str, float, Strategy]]:
+    """``(strategy, margin, instance)``: predictive at 5 N with the loop's discrete model,
+    the myopic ones at 20 N, interval at 5 N for reference."""
+    params = leg_parameters(platform)
+    loop = closed_loop_matrices(params, 0.01, 10)
+    return [
+        ("predictive", 5.0, load_strategy("predictive", loop=loop, solver=solver)),
+        ("interval", 20.0, load_strategy("interval")),
+        ("incremental", 20.0, load_strategy("incremental")),
+        ("interval", 5.0, load_strategy("interval")),
+    ]
+
+
+def run(cases: list[str], solver: str) -> list[dict[str, Any]]:
+    rows = []
+    for preset in PRESETS:
+        base = load_platform(preset)
+        for name, margin, strategy in contenders(base, solver):
+            limits = dataclasses.replace(base.limits, margin=margin, threshold=THRESHOLD)
+            platform = dataclasses.replace(base, limits=limits)
+            for speed in SPEEDS:
+                for case in cases:
+                    load = OPTIMISATION_CASES[case].scaled(1.0 / speed)
+                    figures = tracked_figures(platform, load, strategy)
+                    rows.append(
+                        {
+                            "preset": preset,
+                            "speed": speed,
+                            "case": case,
+                            "strategy": name,
+                            "margin_N": margin,
+                            **figures,
+                        }
+                    )
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print the rows as JSON")
+    parser.add_argument("--cases", default=",".join(OPTIMISATION_CASES))
+    parser.add_argument("--solver", default="clarabel", help="qpsolvers backend of predictive")
+    args = parser.parse_args()
+    rows = run(args.cases.split(","), args.solver)
+    if args.json:
+        print(json.dumps(rows))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"tracked leg forces, f_bt = {THRESHOLD:g} N")
+    columns = ("preset", "speed", "case", "strategy", "margin_N", "ticks_below_fbt")
+    columns += ("sign_changes", "mean_preload_N", "peak_preload_N", "solve_us_median")
+    for col in columns:
+        table.add_column(col, justify="right")
+    for row in rows:
+        table.add_row(*(str(row[c]) for c in columns))
+    Console().print(table)
+
+
+if __name__ == "__main__":
+    main()

@@ -7,9 +7,17 @@ from stewart_apc.dynamics.affine import affine_from_platform_wrench
 from stewart_apc.dynamics.paper import PaperModel
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.model.kinematics import leg_geometry, leg_motion
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_angles, rotation_matrix
+from tests.data import PLATFORMS, spec_id
 
 SCALE = np.array([0.03, 0.03, 0.03, 0.1, 0.1, 0.1])
+
+
+@pytest.fixture(scope="module", params=PLATFORMS, ids=spec_id)
+def platform(request):
+    """The presets (m = 1) and the test platforms with two and three redundant legs."""
+    return load_platform(request.param)
 
 
 def potential_energy(platform, pose):
@@ -64,7 +72,7 @@ def test_static_model_obeys_virtual_work_with_massive_legs(platform, rng):
     for _ in range(5):
         pose = platform.home + rng.uniform(-1, 1, 6) * SCALE
         wrench = rng.normal(size=6) * [200, 200, 200, 20, 20, 20]
-        f_r = rng.uniform(100, 1000, 1)
+        f_r = rng.uniform(100, 1000, platform.n_redundant)
         f6 = model.affine(pose, wrench=wrench).leg_forces(f_r)[0]
         geo = leg_geometry(platform, pose)
         J = geo.jacobian[0]
@@ -124,7 +132,7 @@ def test_paper_model_with_massless_legs_balances_platform_power(platform):
     twist, accel = twist_and_accel(light, t)
     pose = trajectory(light, t)
     wrench = np.array([150.0, -80.0, 300.0, 12.0, -7.0, 4.0])
-    f_r = np.array([400.0])
+    f_r = np.full(light.n_redundant, 400.0)
     f6 = model.affine(pose, twist, accel, wrench).leg_forces(f_r)[0]
     rates = leg_motion(leg_geometry(light, pose), twist, accel).rates[0]
     R = rotation_matrix(pose[3:])

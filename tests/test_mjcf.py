@@ -14,14 +14,17 @@ from stewart_apc.model.multibody import chain_state
 from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
 from stewart_apc.model.presets import URDF_DIR
+from tests.data import PLATFORMS, PRESETS, spec_id
 
-PRESETS = ["paper-upper", "paper-inner"]
 
-
-@pytest.fixture(scope="module", params=PRESETS)
-def twin(request):
+@pytest.fixture(scope="module", params=PLATFORMS, ids=spec_id)
+def twin(request, tmp_path_factory):
+    """A preset's committed MJCF, or the generator's for a test platform."""
     platform = load_platform(request.param)
     path = URDF_DIR / f"{request.param}.xml"
+    if request.param not in PRESETS:
+        path = tmp_path_factory.mktemp("mjcf") / f"{platform.name}.xml"
+        path.write_text(write_mjcf(platform))
     model, constraints = pin.buildModelAndLegacyConstraintsFromMJCF(str(path))
     model.gravity = pin.Motion(platform.gravity, np.zeros(3))
     return platform, RigidModel(platform), model, constraints, str(path)
@@ -72,10 +75,11 @@ def test_mjcf_loads_the_same_tree_with_one_point_anchor_per_leg(twin):
     assert {model.names[j] for j in range(model.njoints)} == {
         urdf.names[j] for j in range(urdf.njoints)
     }
-    assert len(constraints) == 7
+    n = len(rigid.platform.all_base_joints)
+    assert len(constraints) == n
     assert all(c.type == pin.ContactType.CONTACT_3D for c in constraints)
     _, anchors, frames = pin.buildModelAndConstraintsFromMJCF(path)
-    assert (len(anchors), len(frames)) == (7, 0)
+    assert (len(anchors), len(frames)) == (n, 0)
     masses = sorted(model.inertias[j].mass for j in range(1, model.njoints))
     assert masses == sorted(urdf.inertias[j].mass for j in range(1, urdf.njoints))
 

@@ -21,23 +21,27 @@ import numpy as np
 import pytest
 
 from stewart_apc.dynamics import make_model
-from stewart_apc.model.mjcf import BALLAST
+from stewart_apc.model.mjcf import BALLAST, write_mjcf
 from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
 from stewart_apc.model.presets import URDF_DIR
 from stewart_apc.model.trajectories import LoadCase, platform_trajectory
+from tests.data import PLATFORMS, PRESETS, spec_id
 
-PRESETS = ["paper-upper", "paper-inner"]
 RTOL = 1e-9
 SPREAD = np.array([0.03, 0.03, 0.03, 0.08, 0.08, 0.08])  # m, rad about home
 
 
 class MujocoChain:
-    """The twin in MuJoCo with its loops closed for a prescribed platform motion."""
+    """The twin in MuJoCo with its loops closed for a prescribed platform motion: a preset's
+    committed MJCF, or the generator's for a test platform."""
 
     def __init__(self, platform):
         self.platform = platform
-        self.model = mujoco.MjModel.from_xml_path(str(URDF_DIR / f"{platform.name}.xml"))
+        if platform.name in PRESETS:
+            self.model = mujoco.MjModel.from_xml_path(str(URDF_DIR / f"{platform.name}.xml"))
+        else:
+            self.model = mujoco.MjModel.from_xml_string(write_mjcf(platform))
         self.model.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -127,7 +131,7 @@ class MujocoChain:
         return solution[:6, 0], solution[:6, 1:]
 
 
-@pytest.fixture(scope="module", params=PRESETS)
+@pytest.fixture(scope="module", params=PLATFORMS, ids=spec_id)
 def twin(request):
     platform = load_platform(request.param)
     return MujocoChain(platform), make_model("static", platform), make_model("rigid", platform)

@@ -14,6 +14,7 @@ from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.model.leg_frames import universal_joint_frames
 from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
+from tests.data import PLATFORMS, spec_id
 from tests.newton_euler import (
     joint_frames,
     leg_body_motion,
@@ -24,8 +25,6 @@ from tests.newton_euler import (
     rot_y,
     universal_joint_angles,
 )
-
-PRESETS = ["paper-upper", "paper-inner"]
 
 
 def derivative(f, t: float, h: float):
@@ -226,7 +225,7 @@ def lagrange_leg_forces(platform, frames, traj, t, wrench, preload, h, h_t):
     return np.linalg.solve(L[:6].T, rhs)
 
 
-@pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.parametrize("name", PLATFORMS, ids=spec_id)
 def test_massless_static_matches_closed_form(name):
     platform = load_platform(name).with_massless_legs().without_gravity()
     rng = np.random.default_rng(1)
@@ -265,7 +264,7 @@ def test_static_leg_reaction_is_lever_rule(direction, home):
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.parametrize("name", PLATFORMS, ids=spec_id)
 def test_static_massive_legs_by_hand(name):
     """At rest with gravity, every leg's hand-computed reaction (lever rule) plus the
     platform's weight, the wrench and the preload balanced by the six legs' axial forces."""
@@ -331,7 +330,7 @@ def test_leg_kinematics_match_finite_differences():
     assert max(spins) > 1e-3
 
 
-@pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.parametrize("name", PLATFORMS, ids=spec_id)
 @pytest.mark.parametrize("seed", [0, 1])
 def test_power_balance_along_trajectory(name, seed):
     """Actuator, external and gravity power equal the rate of change of the kinetic energy of
@@ -347,7 +346,7 @@ def test_power_balance_along_trajectory(name, seed):
         assert residual < 1e-8 * scale, (t, residual, scale)
 
 
-@pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.parametrize("name", PLATFORMS, ids=spec_id)
 def test_lagrange_equations_along_trajectory(name):
     """The oracle's forces equal those of Lagrange's equations, an independent formulation
     built from positions and finite differences only."""

@@ -16,9 +16,9 @@ from stewart_apc.model.kinematics import leg_geometry, leg_motion
 from stewart_apc.model.multibody import chain_state
 from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
+from tests.data import PLATFORMS, spec_id
 
-PRESETS = ["paper-upper", "paper-inner"]
-MODELS_BY_NAME = {name: RigidModel(load_platform(name)) for name in PRESETS}
+MODELS_BY_NAME = {name: RigidModel(load_platform(name)) for name in PLATFORMS}
 
 
 def _state(platform, rng):
@@ -35,7 +35,7 @@ def _external_wrench_about_o(platform, pose, wrench):
 
 
 @settings(max_examples=20, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), name=st.sampled_from(PRESETS))
+@given(seed=st.integers(0, 2**32 - 1), name=st.sampled_from(PLATFORMS))
 def test_leg_forces_drive_constraint_dynamics_to_the_commanded_motion(seed, name):
     """Feed u = a + B f_r (any f_r) to Pinocchio's forward constraint dynamics: the tree
     must move exactly as commanded."""
@@ -66,7 +66,7 @@ def test_leg_forces_drive_constraint_dynamics_to_the_commanded_motion(seed, name
     assert np.abs(ddq - a).max() <= 1e-8 * np.abs(a).max()
 
 
-@pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.parametrize("name", PLATFORMS, ids=spec_id)
 def test_B_is_the_kinematic_map_of_the_redundant_legs(name):
     model = MODELS_BY_NAME[name]
     rng = np.random.default_rng(4)
@@ -79,7 +79,7 @@ def test_B_is_the_kinematic_map_of_the_redundant_legs(name):
     )
 
 
-@pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.parametrize("name", PLATFORMS, ids=spec_id)
 def test_massless_legs_at_rest_reduce_to_the_quasi_static_closed_form(name):
     """a = -(J6^T)^-1 (W_gravity + X w_e) for a massless-leg platform at rest."""
     platform = load_platform(name).with_massless_legs()
@@ -101,7 +101,7 @@ def test_massless_legs_at_rest_reduce_to_the_quasi_static_closed_form(name):
         np.testing.assert_allclose(a, expected, rtol=1e-12, atol=1e-9)
 
 
-@pytest.mark.parametrize("name", PRESETS)
+@pytest.mark.parametrize("name", PLATFORMS, ids=spec_id)
 def test_without_gravity_motion_or_load_the_legs_carry_nothing(name):
     model = RigidModel(load_platform(name).without_gravity())
     pose = model.platform.home + np.array([0.01, -0.02, 0.015, 0.05, -0.03, 0.02])
@@ -131,7 +131,7 @@ def test_momentum_rate_balances_the_legs_and_gravity_for_a_lone_platform():
 
 
 @settings(max_examples=20, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), name=st.sampled_from(PRESETS))
+@given(seed=st.integers(0, 2**32 - 1), name=st.sampled_from(PLATFORMS))
 def test_loop_closing_actuators_follow_the_leg_kinematics(seed, name):
     """The compiled tree state's actuator joints are Eqs. 4, 5 and 14 of the numpy
     kinematics: lengths, rates, accelerations and Jacobian rows."""

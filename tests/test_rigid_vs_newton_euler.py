@@ -9,9 +9,10 @@ from hypothesis import strategies as st
 
 from stewart_apc.dynamics.rigid import RigidModel
 from stewart_apc.model.platform_files import load_platform
+from tests.data import PLATFORMS as SPECS
 from tests.newton_euler import newton_euler_leg_forces
 
-PLATFORMS = {name: load_platform(name) for name in ("paper-upper", "paper-inner")}
+PLATFORMS = {name: load_platform(name) for name in SPECS}
 MODELS = {name: RigidModel(p) for name, p in PLATFORMS.items()}
 
 

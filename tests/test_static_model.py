@@ -1,11 +1,20 @@
 """The static model (Eq. 15) against its closed form evaluated leg by leg."""
 
 import numpy as np
+import pytest
 
 from stewart_apc.dynamics.static import StaticModel
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import rotation_matrix
+from tests.data import PLATFORMS, spec_id
 
 SCALE = np.array([0.03, 0.03, 0.03, 0.1, 0.1, 0.1])
+
+
+@pytest.fixture(scope="module", params=PLATFORMS, ids=spec_id)
+def platform(request):
+    """The presets (m = 1) and the test platforms with two and three redundant legs."""
+    return load_platform(request.param)
 
 
 def static_closed_form(platform, pose, wrench):

@@ -17,14 +17,14 @@ from stewart_apc.model.multibody import load_multibody, tree_state
 from stewart_apc.model.platform_files import load_platform, platform_from_urdf
 from stewart_apc.model.presets import URDF_DIR
 from stewart_apc.model.urdf import write_urdf
+from tests.data import PLATFORMS, PRESETS, THREE_LEGS, TWO_UPPER, spec_id
 
-PRESETS = ["paper-upper", "paper-inner"]
 ROBOTS = distribution("example-robot-data").locate_file(
     "cmeel.prefix/share/example-robot-data/robots"
 )
 
 
-@pytest.fixture(scope="module", params=PRESETS)
+@pytest.fixture(scope="module", params=PLATFORMS, ids=spec_id)
 def platform(request):
     return load_platform(request.param)
 
@@ -58,6 +58,19 @@ def test_yourdfpy_loads_and_validates_the_committed_file(name):
     assert {"base", "platform", "leg7_piston"} <= set(robot.link_map)
 
 
+@pytest.mark.parametrize("spec", [TWO_UPPER, THREE_LEGS], ids=spec_id)
+def test_urdf_of_several_redundant_legs_validates_and_rebuilds_its_platform(spec, tmp_path):
+    platform = load_platform(spec)
+    path = tmp_path / f"{platform.name}.urdf"
+    path.write_text(write_urdf(platform))
+    robot = yourdfpy.URDF.load(str(path), build_scene_graph=False)
+    assert robot.validate()
+    n = 6 + platform.n_redundant
+    assert robot.num_dofs == 6 + 3 * n
+    assert f"leg{n}_piston" in robot.link_map and f"leg{n + 1}_piston" not in robot.link_map
+    assert load_platform(str(path)).to_toml_dict() == platform.to_toml_dict()
+
+
 @pytest.mark.parametrize("name", PRESETS)
 def test_urdf_rebuilds_the_platform_it_was_written_from(name):
     platform = load_platform(str(URDF_DIR / f"{name}.urdf"))
@@ -67,10 +80,11 @@ def test_urdf_rebuilds_the_platform_it_was_written_from(name):
 
 def test_pinocchio_tree_has_the_loop_convention(platform, multibody):
     model = multibody.model
-    assert (model.nq, model.nv) == (7 + 21, 6 + 21)
-    assert [c.name for c in multibody.closures] == [f"leg{k}" for k in range(1, 8)]
+    n = len(platform.all_base_joints)
+    assert (model.nq, model.nv) == (7 + 3 * n, 6 + 3 * n)
+    assert [c.name for c in multibody.closures] == [f"leg{k}" for k in range(1, n + 1)]
     legs = multibody.legs
-    for k in range(7):
+    for k in range(n):
         for j, joint in enumerate(("u1", "u2", "actuator")):
             jid = model.getJointId(f"leg{k + 1}_{joint}")
             assert legs.leg_q[k, j] == model.idx_qs[jid]
@@ -166,7 +180,7 @@ def _point_kinematics(data, joint, placement):
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_tree_state_closes_every_loop_in_position_velocity_and_acceleration(seed):
-    for name in PRESETS:
+    for name in PLATFORMS:
         platform = load_platform(name)
         multibody = _MULTIBODIES[name]
         pose, twist, accel = _state(platform, seed)
@@ -191,7 +205,7 @@ def test_tree_state_closes_every_loop_in_position_velocity_and_acceleration(seed
         assert np.abs(pin.getConstraintsJacobian(model, data, cmodels, cdatas) @ v).max() < 1e-12
 
 
-_MULTIBODIES = {name: load_multibody(write_urdf(load_platform(name))) for name in PRESETS}
+_MULTIBODIES = {name: load_multibody(write_urdf(load_platform(name))) for name in PLATFORMS}
 
 
 def test_tree_state_agrees_with_leg_kinematics(platform, multibody):
@@ -207,7 +221,7 @@ def test_tree_state_agrees_with_leg_kinematics(platform, multibody):
     model = multibody.model
     data = model.createData()
     pin.forwardKinematics(model, data, q, v)
-    for k in range(7):
+    for k in range(len(platform.all_base_joints)):
         jid = int(model.parents[model.getJointId(f"leg{k + 1}_actuator")])
         w = data.oMi[jid].rotation @ data.v[jid].angular
         s = geo.units[0, k]

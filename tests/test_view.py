@@ -19,6 +19,7 @@ from stewart_apc.cli import main
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
 from stewart_apc.model.platform_files import load_platform
+from stewart_apc.model.urdf import COLOURS
 from stewart_apc.viewer import (
     ViewerServer,
     Zone,
@@ -32,6 +33,7 @@ from stewart_apc.viewer import (
 from stewart_apc.viewer.arrows import HEAD_LENGTH, arrow_matrices
 from stewart_apc.viewer.frames import LEG_COLUMNS, POSE_COLUMNS, WRENCH_COLUMNS
 from stewart_apc.viewer.server import page_url
+from tests.data import THREE_LEGS, TWO_UPPER, spec_id
 
 pytestmark = pytest.mark.timeout(120)
 BODIES = "/meshcat/stewart/bodies"
@@ -281,3 +283,38 @@ def test_a_host_it_cannot_listen_on_is_a_clear_error():
 )
 def test_the_page_url_is_one_a_browser_opens(host, url):
     assert page_url(host, 7000) == url
+
+
+@pytest.mark.parametrize("spec", [TWO_UPPER, THREE_LEGS], ids=spec_id)
+def test_every_redundant_leg_is_drawn_in_the_redundant_colour(spec):
+    view = view_model(load_platform(spec))
+    n = 6 + view.platform.n_redundant
+    redundant = tuple(float(c) for c in COLOURS["redundant"].split())
+    cylinders = {v.link: v.colour for v in view.visuals if v.link.endswith("_cylinder")}
+    assert sorted(cylinders) == sorted(f"leg{k}_cylinder" for k in range(1, n + 1))
+    for k in range(1, n + 1):
+        assert np.allclose(cylinders[f"leg{k}_cylinder"], redundant) == (k > 6), k
+    preload = np.full(view.platform.n_redundant, 300.0)
+    frames = instant_frames(view.platform, view.platform.home, preload, np.zeros(6))
+    paths = platform_scene(view, frames).paths()
+    for k in range(7, n + 1):
+        assert f"{BODIES}/leg{k}_cylinder_0" in paths
+        assert f"/meshcat/stewart/forces/leg{k}/shaft" in paths
+
+
+def test_a_two_leg_log_replays_both_preloads_and_needs_both_columns():
+    platform = load_platform(TWO_UPPER)
+    n = 3
+    pose = np.tile(platform.home, (n, 1))
+    preload = np.array([[300.0, 250.0], [400.0, 350.0], [300.0, 250.0]])
+    legs = make_model("static", platform).affine(pose).leg_forces(preload)
+    cols = {"t_s": np.arange(n) * 0.5}
+    cols.update({c: pose[:, j] for j, c in enumerate(POSE_COLUMNS)})
+    cols.update({c: np.zeros(n) for c in WRENCH_COLUMNS})
+    cols.update({c: legs[:, j] for j, c in enumerate(LEG_COLUMNS)})
+    cols.update({f"preload_{j + 1}_N": preload[:, j] for j in range(2)})
+    frames = log_frames(platform, cols, "two.csv")
+    np.testing.assert_array_equal(frames.preload, preload)
+    del cols["preload_2_N"]
+    with pytest.raises(InputError, match="missing columns preload_2_N"):
+        log_frames(platform, cols, "two.csv")

@@ -2,12 +2,16 @@
 leg is in the three.js scene, a leg's colour on screen follows its margin, a replay moves,
 and the exported page renders with no server."""
 
+import io
+
 import numpy as np
 import pytest
+from PIL import Image
 
 from stewart_apc.model.platform_files import load_platform
 from stewart_apc.viewer import instant_frames, log_frames, platform_scene, view_model
 from tests.browser import running_chromium, running_server, zone_pixels
+from tests.data import TWO_UPPER
 from tests.test_view import fake_log
 
 pytestmark = pytest.mark.timeout(180)
@@ -24,6 +28,17 @@ viewer.animator.seek(arguments[0]);
 const bodies = viewer.scene_tree.children.meshcat.children.stewart.children.bodies;
 const leg = bodies.children[arguments[1]];
 return Object.keys(leg.children).filter((z) => leg.children[z].object.visible);
+"""
+# Where the origin of body visual arguments[0] (a cylinder's middle) falls on the canvas, in
+# pixels from its top left
+ON_CANVAS = """
+const bodies = viewer.scene_tree.children.meshcat.children.stewart.children.bodies;
+const obj = bodies.children[arguments[0]].object;
+const v = obj.position.clone();
+obj.getWorldPosition(v);
+v.project(viewer.camera);
+const canvas = viewer.renderer.domElement;
+return [((v.x + 1) / 2) * canvas.width, ((1 - v.y) / 2) * canvas.height];
 """
 
 
@@ -97,3 +112,31 @@ def test_exported_page_renders_with_no_server(viewer_server, chromium, upper_vie
     page.write_text(viewer_server.static_html())
     chromium.open(page.as_uri(), sorted(scene.paths()))
     assert zone_pixels(chromium.canvas_png())["green"] > 500
+
+
+def test_both_redundant_legs_of_a_two_leg_platform_show_in_their_colour(
+    viewer_server, chromium, tmp_path
+):
+    view = view_model(load_platform(TWO_UPPER))
+    p = view.platform
+    show(
+        viewer_server,
+        chromium,
+        platform_scene(view, instant_frames(p, p.home, [300.0, 300.0], np.zeros(6))),
+    )
+    bodies = chromium.script(SCENE_NAMES, "bodies")
+    for k in range(1, 9):
+        assert f"leg{k}_cylinder_0" in bodies and f"leg{k}_piston_0" in bodies
+    assert chromium.script(SCENE_NAMES, "forces") == [f"leg{k}" for k in range(1, 9)]
+    png = chromium.canvas_png()
+    (tmp_path / "view-two-upper.png").write_bytes(png)
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+    middles = [chromium.script(ON_CANVAS, f"leg{k}_cylinder_0") for k in (7, 8)]
+    assert abs(middles[0][0] - middles[1][0]) > 20  # the mirrored pair, apart on screen
+    for x, y in middles:
+        r, g, b = image[round(y) - 2 : round(y) + 3, round(x) - 2 : round(x) + 3].mean(axis=(0, 1))
+        # the redundant legs' orange (0.80, 0.35, 0.10), shaded
+        assert r > 90 and 0.25 * r < g < 0.6 * r and b < 0.25 * r, (x, y, r, g, b)
+    # 300 N on each redundant leg preloads legs 1-6 into the safe zone: green, no red
+    shot = zone_pixels(png)
+    assert shot["green"] > 500 and shot["red"] < 0.05 * shot["green"]

@@ -32,6 +32,7 @@ from stewart_apc_strategies.interval import (
     fast_solution,
     least_violation,
     nearest_point,
+    require_one_leg,
     safe_intervals,
     scalar_model,
 )
@@ -46,6 +47,7 @@ class IncrementalStrategy(Strategy):
 
     def solve(self, problem: PreloadProblem) -> PreloadSolution:
         started = time.perf_counter()
+        require_one_leg(problem, self.name)
         a, b = scalar_model(problem)
         d = problem.limits.resolution
         p = float(problem.start[0])

@@ -52,7 +52,7 @@ class IntervalStrategy(Strategy):
 
     def solve(self, problem: PreloadProblem) -> PreloadSolution:
         started = time.perf_counter()
-        require_one_leg(problem)
+        require_one_leg(problem, self.name)
         window = problem.uses_step_limit(False)
         p = float(problem.start[0]) if window else 0.0
         forces = np.empty(6)
@@ -69,17 +69,19 @@ class IntervalStrategy(Strategy):
 
 
 def scalar_model(problem: PreloadProblem) -> tuple[list[float], list[float]]:
-    """``(a, b)`` as Python floats: scalar arithmetic on six numbers beats numpy calls."""
-    require_one_leg(problem)
-    return problem.a.tolist(), problem.B.ravel().tolist()
+    """``(a, b)`` of a problem with one redundant leg (:func:`require_one_leg`) as Python
+    floats: scalar arithmetic on six numbers beats numpy calls."""
+    return problem.a.tolist(), problem.B[:, 0].tolist()
 
 
-def require_one_leg(problem: PreloadProblem) -> None:
+def require_one_leg(problem: PreloadProblem, strategy: str) -> None:
+    """Refuse, naming ``strategy``, a problem with more than one redundant leg."""
     if problem.m != 1:
         raise InputError(
             "B",
             f"shape {problem.B.shape}",
-            "this strategy handles one redundant leg (m = 1); use qp or lp for m > 1",
+            f"the {strategy} strategy handles one redundant leg (m = 1), this problem has "
+            f"m = {problem.m}; use qp or lp for m > 1",
         )
 
 

@@ -188,25 +188,31 @@ def _visual(xyz: FloatArray, rpy: FloatArray, geometry: str, material: str) -> s
 
 def _base_visuals(platform: Platform) -> list[str]:
     """The base disc, plus a support frame (two posts and a beam) reaching every redundant
-    base joint that lies off the base plane."""
+    base joint that lies off the base plane, one frame for the joints that share its y and
+    z, and a block on the beam for each joint."""
     radius = disc_radii(platform)[0]
     out = [_cylinder_visual(radius, -DISC_THICKNESS, 0.0, "base")]
     w = FRAME_WIDTH
+    framed: set[tuple[float, float]] = set()
     for A in platform.redundant_base_joints:
         if abs(A[2]) < 0.05:
             continue
         half = radius + 0.1
-        for x in (-half, half):
+        if (A[1], A[2]) not in framed:
+            framed.add((A[1], A[2]))
+            for x in (-half, half):
+                out.append(
+                    _box_visual(
+                        np.array([x, A[1], 0.5 * A[2]]), np.array([w, w, abs(A[2])]), "base"
+                    )
+                )
             out.append(
-                _box_visual(np.array([x, A[1], 0.5 * A[2]]), np.array([w, w, abs(A[2])]), "base")
+                _box_visual(
+                    np.array([0.0, A[1], A[2] + np.sign(A[2]) * w]),
+                    np.array([2 * half + w, w, w]),
+                    "base",
+                )
             )
-        out.append(
-            _box_visual(
-                np.array([0.0, A[1], A[2] + np.sign(A[2]) * w]),
-                np.array([2 * half + w, w, w]),
-                "base",
-            )
-        )
         out.append(
             _box_visual(
                 np.array([A[0], A[1], A[2] + np.sign(A[2]) * 0.5 * w]), np.array([w, w, w]), "base"

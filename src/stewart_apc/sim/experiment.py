@@ -96,10 +96,18 @@ def simulate_experiment(
     """Run ``case`` closed loop with the ``dmp`` or ``apc`` preload (module docstring).
 
     ``strategy`` overrides ``settings.strategy`` (a loaded plugin with its options).
-    Raises :class:`InputError` before running for bad parameters, unstable servo gains, or
-    a plant step too coarse for the stiffest mode.
+    Raises :class:`InputError` before running for a platform with more than one redundant
+    leg, bad parameters, unstable servo gains, or a plant step too coarse for the stiffest
+    mode.
     """
     settings = settings or ExperimentSettings()
+    if platform.n_redundant != 1:
+        raise InputError(
+            "platform",
+            platform.name,
+            "the experiment simulation models one redundant leg (m = 1); this platform has "
+            f"m = {platform.n_redundant}",
+        )
     if preload not in PRELOADS:
         raise InputError("preload", preload, f"must be one of {', '.join(PRELOADS)}")
     plant = plant_platform(

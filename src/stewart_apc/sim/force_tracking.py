@@ -66,6 +66,18 @@ class ForceTrackingRun:
         }
 
 
+def check_one_redundant_leg(platform: Platform) -> None:
+    """Raise :class:`InputError` for a platform with more than one redundant leg: the loop
+    and its plant (Eqs. 19-22) model one."""
+    if platform.n_redundant != 1:
+        raise InputError(
+            "platform",
+            platform.name,
+            "the force-tracking simulation models one redundant leg (m = 1); this platform "
+            f"has m = {platform.n_redundant}",
+        )
+
+
 def simulate_force_tracking(
     platform: Platform,
     case: LoadCase,
@@ -74,14 +86,8 @@ def simulate_force_tracking(
     optimisation: OptimisationRun | None = None,
 ) -> ForceTrackingRun:
     """Track the preload of ``case``'s optimisation run with the redundant-leg loop (one
-    redundant leg: a platform with more raises :class:`InputError`)."""
-    if platform.n_redundant != 1:
-        raise InputError(
-            "platform",
-            platform.name,
-            "the force-tracking simulation models one redundant leg (m = 1); this platform "
-            f"has m = {platform.n_redundant}",
-        )
+    redundant leg: :func:`check_one_redundant_leg`)."""
+    check_one_redundant_leg(platform)
     run = optimisation or simulate_optimisation(platform, case, strategy)
     params = params or leg_parameters(platform)
     tick = float(run.t[1] - run.t[0])

@@ -203,26 +203,30 @@ def _readout(view: ViewModel, frames: PlatformFrames, sign: float, title: str) -
     return [SetObject(sprite, path=path), SetTransform(M, path)]
 
 
-def _extent(platform: Platform) -> tuple[float, float]:
-    """Radius and height of the platform's bounding cylinder about the z axis (m)."""
+def _extent(platform: Platform) -> tuple[float, float, float]:
+    """Radius, bottom and top of the platform's bounding cylinder about the z axis (m), the
+    base plane included: a redundant leg below the base (the inner legs) widens it down."""
     points = np.vstack([platform.all_base_joints, platform.all_platform_joints + platform.home[:3]])
-    return float(np.max(np.linalg.norm(points[:, :2], axis=1))), float(np.max(points[:, 2]))
+    radius = float(np.max(np.linalg.norm(points[:, :2], axis=1)))
+    return radius, min(0.0, float(np.min(points[:, 2]))), float(np.max(points[:, 2]))
 
 
 def _camera(platform: Platform) -> tuple[FloatArray, FloatArray]:
     """Target and eye: the platform's bounding cylinder seen from the front right, above."""
-    radius, height = _extent(platform)
-    size = max(2.0 * radius, height)
-    target = np.array([0.0, 0.0, 0.5 * height])
+    radius, bottom, top = _extent(platform)
+    size = max(2.0 * radius, top - bottom)
+    target = np.array([0.0, 0.0, 0.5 * (bottom + top)])
     return target, target + size * CAMERA_DIRECTION
 
 
 def _readout_anchor(platform: Platform) -> FloatArray:
     """Upper left of the view: up and to the left of the camera's line of sight."""
-    radius, height = _extent(platform)
-    size = max(2.0 * radius, height)
+    radius, bottom, top = _extent(platform)
+    size = max(2.0 * radius, top - bottom)
     left = np.cross([0.0, 0.0, 1.0], -CAMERA_DIRECTION)
-    return np.array([0.0, 0.0, 0.9 * height]) + 0.55 * size * left / np.linalg.norm(left)
+    return np.array(
+        [0.0, 0.0, bottom + 0.9 * (top - bottom)]
+    ) + 0.55 * size * left / np.linalg.norm(left)
 
 
 def _animation(

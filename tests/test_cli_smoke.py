@@ -34,7 +34,8 @@ BASE = {
 }
 # Commands whose runs belong to other tests: the runtime and the simulated rig
 # (test_runtime.py, test_safe_exit.py), the viewer (test_view*.py, a screenshot takes
-# seconds), platform files (test_platform_cli.py), the demo (once, as a process, below).
+# seconds), platform files (test_platform_cli.py), the demo (once, as a process, below),
+# the designer (test_design_dask.py: a search and a cluster take seconds).
 ELSEWHERE = {
     "run",
     "simulate rig",
@@ -43,6 +44,7 @@ ELSEWHERE = {
     "platform check",
     "platform keys",
     "demo",
+    "design",
 }
 HEAVY = (
     "pinocchio",

@@ -169,3 +169,69 @@ def test_platform_accepts_a_toml_path(tmp_path, capsys):
         == 0
     )
     assert json.loads(capsys.readouterr().out)["points"][0]["ratios"][0] < 0
+
+
+# -- the worst case over a batch (stewart_apc.preload.worst_case), any m -------------------
+
+
+def lp_solver():
+    from stewart_apc_strategies.lp import LpStrategy
+
+    return LpStrategy()._run
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_largest_margin_is_what_the_least_violation_lp_reaches(inner, rng, m):
+    """Per sample, the batched largest margin equals the Eq. 18 margin of the preload the
+    lp strategy's least-violation program picks on the same (hull) range, sample by sample."""
+    from dataclasses import replace
+
+    from stewart_apc.preload.least_violation import least_violation
+    from stewart_apc.preload.problem import PreloadProblem
+    from stewart_apc.preload.safe_zone import safe_margin
+    from stewart_apc.preload.worst_case import largest_margins, preload_bounds
+
+    limits = replace(inner.limits, redundant_min=0.0, initial=0.0)
+    a = rng.normal(0, 600, (20, 6))
+    B = rng.normal(0, 0.3, (20, 6, m)) + np.where(rng.random((20, 1, m)) < 0.7, 0.2, -0.2)
+    for sigma in (1.0, -1.0):
+        batch = largest_margins(a, B, limits, sigma, preload_bounds(limits))
+        sign = "compression" if sigma > 0 else "tension"
+        for k in range(len(a)):
+            problem = PreloadProblem(a[k], B[k], limits, sign=sign)
+            x = least_violation(problem, False, lp_solver()) * limits.max_force
+            expected = safe_margin(problem.leg_forces(x).tolist(), problem)
+            assert batch[k] == pytest.approx(expected, abs=1e-6)
+
+
+def test_least_preload_is_the_smallest_safe_preload(inner, rng):
+    """m = 1: the least |f_r| found batched is safe, and 1 N less is not (either sign)."""
+    from stewart_apc.preload.problem import PreloadProblem
+    from stewart_apc.preload.safe_zone import safe_margin
+    from stewart_apc.preload.worst_case import least_preloads, preload_bounds
+
+    a = rng.normal(0, 400, (30, 6))
+    B = rng.uniform(0.08, 0.4, (30, 6, 1)) * rng.choice([-1.0, 1.0], (30, 1, 1))
+    limits = inner.limits
+    least = least_preloads(a, B, limits, 1.0, preload_bounds(limits))
+    assert np.isfinite(least).sum() > 10
+    for k in np.flatnonzero(np.isfinite(least)):
+        problem = PreloadProblem(a[k], B[k], limits, sign="compression")
+
+        def margin(f, problem=problem):
+            return safe_margin(problem.leg_forces(np.array([f])).tolist(), problem)
+
+        assert max(margin(least[k]), margin(-least[k])) >= -1e-6
+        smaller = max(least[k] - 1.0, 0.0)
+        if smaller < least[k]:
+            assert max(margin(smaller), margin(-smaller)) < 0
+
+
+def test_worst_ratio_is_table_3s_lowest_ratio_and_negative_at_mixed_signs(upper, inner):
+    from stewart_apc.preload.worst_case import worst_ratio
+
+    s = full_range_sweep(inner, "tx")
+    ratio, sign = worst_ratio(preload_ratios(inner, axis_poses(inner, "tx", s.values)))
+    assert ratio == pytest.approx(s.lowest_ratio) and sign == -1.0
+    wide = axis_poses(upper, "tx", np.array([-149.0, 0.0, 149.0]))
+    assert worst_ratio(preload_ratios(upper, wide))[0] < 0

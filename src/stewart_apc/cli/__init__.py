@@ -34,6 +34,7 @@ COMMANDS = [
     "view",
     "run",
     "platform",
+    "design",
 ]
 
 # A value that argparse would take for an option because of its leading minus:

@@ -1,0 +1,279 @@
+"""``stewart-apc design``: where to put 1-3 redundant legs for a workspace and a load envelope."""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from stewart_apc.cli import example_epilog
+from stewart_apc.cli.common import (
+    Subparsers,
+    add_platform_argument,
+    console,
+    output_path,
+    platform_from_args,
+    print_json,
+    read_platform,
+)
+from stewart_apc.cli.progress import progress_bar
+from stewart_apc.errors import InputError
+
+if TYPE_CHECKING:  # the designer loads SciPy, numba and HiGHS when the command runs
+    from rich.table import Table
+
+    from stewart_apc.design.evaluation import DesignProblem, Evaluation
+    from stewart_apc.design.exact_check import ExactCheck
+    from stewart_apc.design.search import DesignResult, EvaluationMap
+    from stewart_apc.model.description import Platform
+
+_LEGS = re.compile(r"^([1-3])(?:\.\.([1-3]))?$")
+
+
+def register(sub: Subparsers) -> None:
+    p = sub.add_parser(
+        "design",
+        help="place 1-3 redundant legs for a workspace and a load envelope (Pareto front)",
+        description="Searches the mounting regions of a workspace file for the attachment "
+        "points of m redundant legs (differential evolution, batched statics inside) that "
+        "keep legs 1-6 backlash-free over every pose of the workspace under every wrench "
+        "of the load envelope, within stroke, joint-angle and clearance limits. Objectives: "
+        "the worst case (m = 1: the lowest preload ratio, as Table 3; m > 1: the worst "
+        "largest safe-zone margin of Eq. 18 at bounded preload) and the peak preload. The "
+        "candidates are scored on a Dask cluster: a local one of --workers processes, or "
+        "the one at --scheduler; --workers 0 scores them here, serially. The front's best "
+        "is checked again with the rigid multibody model at the workspace's extremes.",
+        epilog=example_epilog(
+            "stewart-apc design --platform paper-inner --workspace designs/paper-workspace.toml "
+            "--loads designs/paper-loads.toml --legs 1 --json",
+            "stewart-apc design --platform paper-inner --workspace "
+            "designs/octapod-workspace.toml --loads designs/octapod-loads.toml --legs 1..3 "
+            "--out design-out",
+            "stewart-apc design --workspace designs/paper-workspace.toml --loads "
+            "designs/paper-loads.toml --rank urdf/paper-inner.toml,urdf/paper-upper.toml",
+            "stewart-apc design --workspace W.toml --loads L.toml --scheduler tcp://10.0.0.5:8786",
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_platform_argument(p)
+    p.add_argument(
+        "--workspace", required=True, metavar="W.toml", help="poses and mounting regions"
+    )
+    p.add_argument("--loads", required=True, metavar="L.toml", help="the load envelope")
+    p.add_argument(
+        "--legs", default="1", help="number of redundant legs: 1, 2, 3 or a range 1..3 (default 1)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
+    p.add_argument("--maxiter", type=int, default=30, help="generations per run (default 30)")
+    p.add_argument(
+        "--popsize", type=int, default=8, help="population per design variable (default 8)"
+    )
+    p.add_argument(
+        "--weights",
+        default="0,0.5",
+        help="weights of the peak preload, one search each, comma-separated (default 0,0.5)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=2,
+        help="processes of the local Dask cluster (default 2); 0: score serially here",
+    )
+    p.add_argument("--scheduler", metavar="tcp://host:port", help="an existing Dask scheduler")
+    p.add_argument(
+        "--rank",
+        metavar="P1,P2",
+        help="platform files or presets whose redundant legs are scored on the same workspace",
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help="write front.png, design-m<m>.toml (the chosen design) and view-m<m>.html",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def parse_legs(text: str) -> list[int]:
+    """``"2"`` -> [2], ``"1..3"`` -> [1, 2, 3]."""
+    match = _LEGS.match(text.strip())
+    if match is None:
+        raise InputError("--legs", text, "expected 1, 2, 3 or a range such as 1..3")
+    first = int(match.group(1))
+    last = int(match.group(2) or first)
+    if last < first:
+        raise InputError("--legs", text, "the range must not run backwards")
+    return list(range(first, last + 1))
+
+
+def run(args: argparse.Namespace) -> int:
+    from stewart_apc.design.evaluation import DesignProblem, evaluate_all
+    from stewart_apc.design.loads import read_loads
+    from stewart_apc.design.search import SearchSettings
+    from stewart_apc.design.workspace import read_workspace
+
+    legs = parse_legs(args.legs)
+    weights = _weights(args.weights)
+    if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://")):
+        raise InputError("--scheduler", args.scheduler, "expected tcp://host:port")
+    if args.workers < 0:
+        raise InputError("--workers", args.workers, "must not be negative")
+    out = None
+    if args.out:
+        out = Path(args.out)
+        output_path(str(out / "front.png"), "--out")
+    platform = platform_from_args(args)
+    workspace = read_workspace(args.workspace, platform)
+    loads = read_loads(args.loads)
+    settings = SearchSettings(
+        seed=args.seed, maxiter=args.maxiter, popsize=args.popsize, weights=weights
+    )
+    ranked_platforms = [
+        read_platform(spec.strip(), "--rank") for spec in (args.rank or "").split(",") if spec
+    ]
+    problems = [DesignProblem(platform, workspace, loads, m) for m in legs]
+    if args.scheduler is None and args.workers == 0:
+        where = "serial"
+        results = _search_all(problems, settings, evaluate_all, args.json)
+    else:
+        from stewart_apc.design.scale_out import DaskMap, dask_client
+
+        where = args.scheduler or f"local cluster of {args.workers}"
+        with dask_client(args.scheduler, args.workers) as client:
+            results = _search_all(problems, settings, DaskMap(client), args.json)
+    from stewart_apc.design.exact_check import exact_check
+
+    checks = [exact_check(pr, np.array(r.best.x)) for pr, r in zip(problems, results, strict=True)]
+    ranked = [
+        (
+            q.name,
+            DesignProblem(platform, workspace, loads, q.n_redundant).evaluate_platform(
+                q, workspace.poses
+            ),
+        )
+        for q in ranked_platforms
+    ]
+    written = _write(out, problems, results, ranked) if out is not None else []
+    report = {
+        "platform": platform.name,
+        "workspace": workspace.name,
+        "loads": loads.name,
+        "poses": len(workspace.poses),
+        "wrenches": len(loads.wrenches),
+        "scored_on": where,
+        "seed": args.seed,
+        "designs": [
+            {**r.to_json(), "exact_check": c.to_json()}
+            for r, c in zip(results, checks, strict=True)
+        ],
+        "ranked": [{"platform": name, **e.to_json()} for name, e in ranked],
+        "written": [str(p) for p in written],
+    }
+    if args.json:
+        print_json(report)
+    else:
+        console().print(design_table(platform.name, results, checks, ranked))
+        for path in written:
+            print(path)
+    return 0
+
+
+def _weights(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError("--weights", text, "expected comma-separated numbers") from None
+
+
+def _search_all(
+    problems: list[DesignProblem], settings: Any, evaluate: EvaluationMap, quiet: bool
+) -> list[DesignResult]:
+    from stewart_apc.design.search import search
+
+    results = []
+    for problem in problems:
+        with progress_bar(f"design m = {problem.m}", quiet=quiet) as update:
+            results.append(search(problem, settings, evaluate, update))
+    return results
+
+
+def _write(
+    out: Path,
+    problems: list[DesignProblem],
+    results: list[DesignResult],
+    ranked: list[tuple[str, Evaluation]],
+) -> list[Path]:
+    from stewart_apc.design.figures import plot_front
+    from stewart_apc.model.description import platform_toml
+
+    written = [plot_front(results, out / "front.png", ranked)]
+    for problem, result in zip(problems, results, strict=True):
+        chosen = chosen_platform(problem, result)
+        path = out / f"design-m{result.m}.toml"
+        path.write_text(platform_toml(chosen.to_toml_dict()))
+        written.append(path)
+        written.append(_view(chosen, out / f"view-m{result.m}.html"))
+    return written
+
+
+def chosen_platform(problem: DesignProblem, result: DesignResult) -> Platform:
+    """The platform with the redundant legs of the front's best, named after them."""
+    from dataclasses import replace
+
+    chosen = problem.candidate(np.array(result.best.x))
+    return replace(
+        chosen,
+        name=f"{problem.platform.name}-design-m{result.m}",
+        summary=f"{problem.platform.summary}; {result.m} redundant leg(s) placed for "
+        f"{problem.workspace.name} under {problem.loads.name}",
+    )
+
+
+def _view(platform: Platform, path: Path) -> Path:
+    """A self-contained meshcat page of ``platform`` at home under its initial preload."""
+    from stewart_apc.viewer import ViewerServer, instant_frames, platform_scene, view_model
+
+    m = platform.n_redundant
+    frames = instant_frames(
+        platform, platform.home, np.full(m, platform.limits.initial), np.zeros(6)
+    )
+    scene = platform_scene(view_model(platform), frames, platform.name)
+    with ViewerServer() as server:
+        server.send_all(scene.commands)
+        path.write_text(server.static_html())
+    return path
+
+
+def design_table(
+    name: str,
+    results: list[DesignResult],
+    checks: list[ExactCheck],
+    ranked: list[tuple[str, Evaluation]],
+) -> Table:
+    from rich.table import Table
+
+    t = Table(title=f"{name}: redundant-leg designs (front's best per m, and ranked placements)")
+    for column in ("placement", "m", "worst case", "margin (N)", "peak preload (N)", "rigid check"):
+        t.add_column(column, justify="right")
+
+    def cells(e: Evaluation) -> list[str]:
+        unit = "" if e.m == 1 else " N"
+        return [
+            str(e.m),
+            f"{e.measure:.4f}{unit}" if e.scored else "unbuildable",
+            f"{e.margin_N:.1f}",
+            f"{e.peak_preload_N:.0f}",
+        ]
+
+    for result, check in zip(results, checks, strict=True):
+        t.add_row(
+            f"found ({len(result.front)} on the front)",
+            *cells(result.best),
+            "agrees" if check.agree else "DIFFERS",
+        )
+    for label, e in ranked:
+        t.add_row(label, *cells(e), "")
+    return t

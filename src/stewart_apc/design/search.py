@@ -1,0 +1,181 @@
+r"""The outer search: differential evolution over the design vector, each generation
+evaluated through a map (serial, or spread over a Dask cluster), and the Pareto front of
+the worst-case measure against the peak preload over everything it evaluated.
+
+SciPy's ``differential_evolution`` minimises one scalar,
+:meth:`~stewart_apc.design.evaluation.Evaluation.scalar`: the worst-case measure, with the
+peak preload weighted in by ``weight``; one run per weight, with the same seed. Its
+``workers`` is handed the population of a generation at once (``updating="deferred"``,
+fixed here for the serial run too, so that both visit the same candidates): the map scores
+each candidate whole, both objectives and the buildability, keeps the evaluations for the
+front, and returns the scalars. The best of each run is then polished locally
+(Nelder-Mead, here: the optimum of a worst case is a narrow ridge that a population finds
+only roughly). Every step is deterministic for a fixed seed, so a serial
+and a distributed run evaluate the same candidates and return the same result.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.optimize import Bounds, differential_evolution, minimize
+
+from stewart_apc.arrays import FloatArray
+from stewart_apc.design.evaluation import DesignProblem, Evaluation, evaluate_all
+from stewart_apc.errors import InputError
+
+EvaluationMap = Callable[[DesignProblem, list[FloatArray]], list[Evaluation]]
+"""Scores a list of design vectors of one problem, in order."""
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """``differential_evolution``'s seed, generations and population (per variable), and the
+    weights of the peak preload, one run each."""
+
+    seed: int = 0
+    maxiter: int = 30
+    popsize: int = 8
+    weights: tuple[float, ...] = (0.0, 0.5)
+    tol: float = 1e-3
+    polish: int = 300
+
+    def __post_init__(self) -> None:
+        if self.maxiter < 1:
+            raise InputError("maxiter", self.maxiter, "must be at least 1")
+        if self.popsize < 2:
+            raise InputError("popsize", self.popsize, "must be at least 2")
+        if not self.weights or any(not w >= 0 for w in self.weights):
+            raise InputError("weights", list(self.weights), "must be one or more numbers >= 0")
+
+    def budget(self, n_variables: int) -> int:
+        """The most evaluations the runs can take."""
+        return len(self.weights) * ((self.maxiter + 1) * self.popsize * n_variables + self.polish)
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """What the search found for ``m`` legs: ``best`` on the worst-case measure, the
+    ``front`` (non-dominated on measure and peak preload, best measure first), how many
+    candidates it scored and how long it took, and ``cloud`` (K, 2): measure and peak
+    preload of every scored candidate with a finite peak, to draw beside the front."""
+
+    m: int
+    best: Evaluation
+    front: tuple[Evaluation, ...]
+    evaluations: int
+    seconds: float
+    cloud: FloatArray
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "m": self.m,
+            "best": self.best.to_json(),
+            "front": [e.to_json() for e in self.front],
+            "evaluations": self.evaluations,
+            "seconds": round(self.seconds, 3),
+        }
+
+
+def search(
+    problem: DesignProblem,
+    settings: SearchSettings,
+    evaluate: EvaluationMap = evaluate_all,
+    progress: Callable[[int, int], None] | None = None,
+) -> DesignResult:
+    """Differential evolution on ``problem``, one run per weight, every generation through
+    ``evaluate``."""
+    started = time.perf_counter()
+    limits = problem.bounds()
+    bounds = Bounds([lo for lo, _ in limits], [hi for _, hi in limits])
+    total = settings.budget(len(limits))
+    scale = problem.platform.limits.max_force
+    archive: list[Evaluation] = []
+    for weight in settings.weights:
+
+        def generation(_: object, xs: Iterable[FloatArray], weight: float = weight) -> list[float]:
+            evaluations = evaluate(problem, [np.asarray(x, dtype=float) for x in xs])
+            archive.extend(evaluations)
+            if progress is not None:
+                progress(min(len(archive), total), total)
+            return [e.scalar(weight, scale) for e in evaluations]
+
+        found = differential_evolution(
+            _Scalar(problem, weight),
+            bounds,
+            seed=settings.seed,
+            maxiter=settings.maxiter,
+            popsize=settings.popsize,
+            tol=settings.tol,
+            polish=False,
+            updating="deferred",
+            workers=generation,
+        )
+        minimize(
+            _Recorded(problem, weight, archive),
+            found.x,
+            method="Nelder-Mead",
+            bounds=bounds,
+            options={"maxfev": settings.polish, "xatol": 1e-3, "fatol": 1e-7},
+        )
+    scored = [e for e in archive if e.scored]
+    if not scored:
+        raise InputError(
+            "workspace.mounting",
+            problem.workspace.name,
+            f"no buildable placement of {problem.m} legs found in {len(archive)} candidates "
+            "(stroke, joint angles or clearance): widen the regions or the stroke",
+        )
+    best = max(scored, key=lambda e: (e.measure, -e.peak_preload_N))
+    return DesignResult(
+        m=problem.m,
+        best=best,
+        front=pareto_front(scored),
+        evaluations=len(archive),
+        seconds=time.perf_counter() - started,
+        cloud=np.array(
+            [(e.measure, e.peak_preload_N) for e in scored if np.isfinite(e.peak_preload_N)]
+        ).reshape(-1, 2),
+    )
+
+
+def pareto_front(evaluations: Sequence[Evaluation]) -> tuple[Evaluation, ...]:
+    """The evaluations no other beats on both objectives (larger measure, smaller peak
+    preload), best measure first, repeats of one design vector once."""
+    unique = {e.x: e for e in evaluations if np.isfinite(e.peak_preload_N)}
+    ordered = sorted(unique.values(), key=lambda e: (-e.measure, e.peak_preload_N))
+    front: list[Evaluation] = []
+    for e in ordered:
+        if not front or e.peak_preload_N < front[-1].peak_preload_N:
+            front.append(e)
+    return tuple(front)
+
+
+@dataclass(frozen=True)
+class _Scalar:
+    """The function ``differential_evolution`` is given; the map computes the same value
+    for a whole generation without calling it."""
+
+    problem: DesignProblem
+    weight: float
+
+    def __call__(self, x: FloatArray) -> float:
+        return self.problem.evaluate(x).scalar(self.weight, self.problem.platform.limits.max_force)
+
+
+@dataclass(frozen=True)
+class _Recorded:
+    """The scalar of one candidate, kept in ``archive``: the local polish, run here."""
+
+    problem: DesignProblem
+    weight: float
+    archive: list[Evaluation]
+
+    def __call__(self, x: FloatArray) -> float:
+        evaluation = self.problem.evaluate(x)
+        self.archive.append(evaluation)
+        return evaluation.scalar(self.weight, self.problem.platform.limits.max_force)

@@ -3,6 +3,8 @@ optimisation simulation carries one preload column per leg, and what models one 
 leg (force tracking, the experiment) refuses them by name."""
 
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +19,8 @@ from stewart_apc.sim.force_tracking import simulate_force_tracking
 from stewart_apc.sim.optimisation import simulate_optimisation
 from stewart_apc.timeseries import read_columns
 from tests.data import THREE_LEGS, TWO_UPPER, spec_id
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("strategy", ["qp", "lp"])
@@ -71,3 +75,13 @@ def test_cli_refuses_one_leg_simulations_of_a_two_leg_platform(simulation, capsy
     assert main(["simulate", simulation, "--platform", TWO_UPPER]) == 2
     err = capsys.readouterr().err
     assert "models one redundant leg (m = 1); this platform has m = 2" in err
+
+
+def test_the_runtime_refuses_a_rig_with_several_redundant_legs(tmp_path, capsys):
+    rig = tmp_path / "rig.toml"
+    text = (ROOT / "rigs" / "sim.toml").read_text()
+    rig.write_text(re.sub(r'^platform = ".*"$', f'platform = "{TWO_UPPER}"', text, flags=re.M))
+    assert f'platform = "{TWO_UPPER}"' in rig.read_text()
+    assert main(["run", "--config", str(rig), "--check"]) == 2
+    err = capsys.readouterr().err
+    assert "the runtime models one redundant leg (m = 1); this platform has m = 2" in err

@@ -263,11 +263,11 @@ def register_force_control(sub: Subparsers) -> None:
 
 
 def run_force_control(args: argparse.Namespace) -> int:
-    from stewart_apc.sim.force_tracking import check_one_redundant_leg, simulate_force_tracking
+    from stewart_apc.sim.force_tracking import FORCE_TRACKING, simulate_force_tracking
     from stewart_apc.sim.optimisation import simulate_optimisation
 
     platform = platform_from_args(args)
-    check_one_redundant_leg(platform)
+    platform.require_one_redundant_leg(FORCE_TRACKING)
     case = case_named(args.case, OPTIMISATION_CASES)
     check_outputs(args)
     strategy = strategy_from_args(args)

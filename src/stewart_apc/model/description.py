@@ -122,6 +122,17 @@ class Platform:
     def n_redundant(self) -> int:
         return len(self.redundant_base_joints)
 
+    def require_one_redundant_leg(self, what: str) -> None:
+        """Raise :class:`InputError` unless the platform has one redundant leg: ``what``
+        (a simulation, the runtime) models one (its loop and plant, Eqs. 19-22)."""
+        if self.n_redundant != 1:
+            raise InputError(
+                "platform",
+                self.name,
+                f"{what} models one redundant leg (m = 1); this platform has "
+                f"m = {self.n_redundant}",
+            )
+
     @cached_property
     def all_base_joints(self) -> FloatArray:
         """``(6 + m, 3)``: legs 1-6 then the redundant legs."""

@@ -239,6 +239,8 @@ def rig_from_dict(data: dict[str, Any], source: str = "") -> Rig:
     drivers); nothing is opened."""
     checked = validate(RigFile, data)
     platform = load_platform(checked.platform)
+    # One EPOS2 drives one redundant leg, and the tick's force loop is one leg's (Eq. 22).
+    platform.require_one_redundant_leg("the runtime")
     changes: dict[str, Any] = {
         name: value
         for name, value in (

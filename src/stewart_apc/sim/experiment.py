@@ -101,13 +101,7 @@ def simulate_experiment(
     mode.
     """
     settings = settings or ExperimentSettings()
-    if platform.n_redundant != 1:
-        raise InputError(
-            "platform",
-            platform.name,
-            "the experiment simulation models one redundant leg (m = 1); this platform has "
-            f"m = {platform.n_redundant}",
-        )
+    platform.require_one_redundant_leg("the experiment simulation")
     if preload not in PRELOADS:
         raise InputError("preload", preload, f"must be one of {', '.join(PRELOADS)}")
     plant = plant_platform(

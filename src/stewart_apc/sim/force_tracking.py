@@ -19,7 +19,6 @@ import numpy as np
 from stewart_apc.arrays import BoolArray, FloatArray
 from stewart_apc.control.force_control import RedundantLegLoop
 from stewart_apc.control.redundant_leg import RedundantLegParams, leg_parameters
-from stewart_apc.errors import InputError
 from stewart_apc.model.description import Platform
 from stewart_apc.model.kinematics import leg_geometry, leg_motion
 from stewart_apc.model.trajectories import LoadCase, platform_trajectory
@@ -66,16 +65,7 @@ class ForceTrackingRun:
         }
 
 
-def check_one_redundant_leg(platform: Platform) -> None:
-    """Raise :class:`InputError` for a platform with more than one redundant leg: the loop
-    and its plant (Eqs. 19-22) model one."""
-    if platform.n_redundant != 1:
-        raise InputError(
-            "platform",
-            platform.name,
-            "the force-tracking simulation models one redundant leg (m = 1); this platform "
-            f"has m = {platform.n_redundant}",
-        )
+FORCE_TRACKING = "the force-tracking simulation"
 
 
 def simulate_force_tracking(
@@ -86,8 +76,8 @@ def simulate_force_tracking(
     optimisation: OptimisationRun | None = None,
 ) -> ForceTrackingRun:
     """Track the preload of ``case``'s optimisation run with the redundant-leg loop (one
-    redundant leg: :func:`check_one_redundant_leg`)."""
-    check_one_redundant_leg(platform)
+    redundant leg: :meth:`Platform.require_one_redundant_leg`)."""
+    platform.require_one_redundant_leg(FORCE_TRACKING)
     run = optimisation or simulate_optimisation(platform, case, strategy)
     params = params or leg_parameters(platform)
     tick = float(run.t[1] - run.t[0])

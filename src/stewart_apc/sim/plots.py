@@ -99,8 +99,12 @@ def plot_optimisation(
     )
     ax_f.legend(fontsize=7, ncol=4)
     ax_f.grid(alpha=0.3)
-    for j in range(run.preload.shape[1]):
-        ax_p.plot(run.t, run.preload[:, j], color="k", lw=1.4)
+    m = run.preload.shape[1]
+    for j in range(m):
+        colour = "k" if m == 1 else plt.get_cmap("Dark2")(j)
+        ax_p.plot(run.t, run.preload[:, j], color=colour, lw=1.4, label=f"redundant leg {7 + j}")
+    if m > 1:
+        ax_p.legend(fontsize=8, loc="upper right")
     ax_p.set_ylabel("redundant preload (N)")
     ax_p.set_xlabel("time (s)")
     ax_p.set_title(

@@ -13,7 +13,14 @@ Per run: ticks with some tracked leg force below ``f_bt`` (or past ``f_max``, or
 wrong sign), sign changes of any leg's tracked force, mean and peak ``|f_7d|`` and the
 median solve time.
 
-    python benchmarks/predictive_preload.py [--json] [--cases shear-x,...] [--solver clarabel]
+``--backends`` measures the QP backends instead: the programs ``predictive`` solves over one
+run (x-shear on the upper preset at 10x speed, 300 ticks, 5 N margin) are recorded and each
+backend solves the same sequence through qpsolvers, warm started from its answer to the
+previous program where it takes a warm start (OSQP: primal; ProxQP: primal and dual),
+against Clarabel's answers.
+
+    python benchmarks/predictive_preload.py [--json] [--cases shear-x,...] [--solver piqp]
+    python benchmarks/predictive_preload.py --backends [--json]
 """
 
 from __future__ import annotations
@@ -21,10 +28,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import time
+import warnings
 from typing import Any
 
 import numpy as np
+import qpsolvers
+from stewart_apc_strategies.predictive import PredictiveStrategy
 
+from stewart_apc.arrays import FloatArray
 from stewart_apc.control.force_control import closed_loop_matrices
 from stewart_apc.control.redundant_leg import leg_parameters
 from stewart_apc.model.description import Platform
@@ -37,6 +49,13 @@ from stewart_apc.sim.force_tracking import simulate_force_tracking
 THRESHOLD = 80.0
 PRESETS = ("paper-upper", "paper-inner")
 SPEEDS = (1.0, 10.0)
+BACKENDS = {
+    "piqp": {"backend": "dense", "eps_abs": 1e-9, "eps_rel": 1e-9},
+    "proxqp": {"backend": "dense", "eps_abs": 1e-9, "eps_rel": 0.0},
+    "clarabel": {},
+    "highs": {"output_flag": False},
+    "osqp": {"eps_abs": 1e-7, "eps_rel": 1e-7, "polish": True, "max_iter": 20000},
+}
 
 
 def tracked_figures(platform: Platform, case: LoadCase, strategy: Strategy) -> dict[str, Any]:
@@ -96,12 +115,86 @@ def run(cases: list[str], solver: str) -> list[dict[str, Any]]:
     return rows
 
 
+class _Recording(PredictiveStrategy):
+    """The predictive strategy, keeping every program it solves."""
+
+    def __init__(self, **options: Any):
+        super().__init__(**options)
+        self.programs: list[qpsolvers.Problem] = []
+
+    def _run(
+        self,
+        P: FloatArray,
+        c: FloatArray,
+        G: FloatArray,
+        h: FloatArray,
+        bounds: tuple[FloatArray, FloatArray],
+    ) -> FloatArray | None:
+        self.programs.append(qpsolvers.Problem(P, c, G, h, lb=bounds[0], ub=bounds[1]))
+        return super()._run(P, c, G, h, bounds)
+
+
+def backends() -> dict[str, dict[str, Any]]:
+    """Each backend on the recorded programs of one run: median and 90th percentile solve
+    time (us, the whole qpsolvers call), how many it solved, and the largest difference of
+    the first command from Clarabel's (N)."""
+    base = load_platform("paper-upper")
+    limits = dataclasses.replace(base.limits, margin=5.0, threshold=THRESHOLD)
+    platform = dataclasses.replace(base, limits=limits)
+    recording = _Recording(loop=closed_loop_matrices(leg_parameters(platform), 0.01, 10))
+    simulate_force_tracking(platform, OPTIMISATION_CASES["shear-x"].scaled(0.1), recording)
+    programs = recording.programs
+    scale = limits.max_force
+    out: dict[str, dict[str, Any]] = {}
+    reference: list[FloatArray | None] = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name in [b for b in ("clarabel", *BACKENDS) if b in qpsolvers.available_solvers]:
+            if name in out:
+                continue
+            times, firsts = [], []
+            last = None
+            for program in programs:
+                warm: dict[str, Any] = {}
+                same = last is not None and len(last.x) == len(program.q)
+                if same and name in ("osqp", "proxqp"):
+                    assert last is not None
+                    warm["initvals"] = last.x
+                    rows = len(program.h) + len(program.q)
+                    if name == "proxqp" and len(last.z) + len(last.z_box) == rows:
+                        warm["z"] = np.concatenate([last.z, last.z_box])
+                started = time.perf_counter()
+                solution = qpsolvers.solve_problem(program, solver=name, **BACKENDS[name], **warm)
+                times.append(time.perf_counter() - started)
+                firsts.append(solution.x[0] * scale if solution.found else None)
+                last = solution if solution.found else last
+            if name == "clarabel":
+                reference = firsts
+            gaps = [
+                abs(x - r)
+                for x, r in zip(firsts, reference, strict=True)
+                if x is not None and r is not None
+            ]
+            out[name] = {
+                "programs": len(programs),
+                "solved": sum(x is not None for x in firsts),
+                "median_us": round(float(np.median(times)) * 1e6, 1),
+                "p90_us": round(float(np.percentile(times, 90)) * 1e6, 1),
+                "max_first_command_gap_N": round(max(gaps, default=float("nan")), 6),
+            }
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     parser.add_argument("--cases", default=",".join(OPTIMISATION_CASES))
-    parser.add_argument("--solver", default="clarabel", help="qpsolvers backend of predictive")
+    parser.add_argument("--solver", default="piqp", help="qpsolvers backend of predictive")
+    parser.add_argument("--backends", action="store_true", help="measure the QP backends")
     args = parser.parse_args()
+    if args.backends:
+        print(json.dumps(backends(), indent=None if args.json else 2))
+        return
     rows = run(args.cases.split(","), args.solver)
     if args.json:
         print(json.dumps(rows))

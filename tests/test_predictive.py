@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from stewart_apc.control.force_control import closed_loop_matrices
+from stewart_apc.control.forecast import WrenchForecast
 from stewart_apc.control.redundant_leg import leg_parameters
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.errors import InputError
@@ -109,3 +110,26 @@ def test_predictive_at_5n_margin_keeps_tracked_legs_above_fbt_where_interval_doe
 
     assert ticks_below(load_strategy("predictive", loop=loop)) == 0
     assert ticks_below(load_strategy("interval")) > 0
+
+
+def test_the_rig_forecasts_the_wrench_from_the_last_cycle_shifted_to_the_measurement():
+    period, length, end = 10, 4, 35
+    forecast = WrenchForecast(length, period, end)
+    wrench = [np.full(6, np.sin(2 * np.pi * k / period)) + 0.01 * k for k in range(end + 3)]
+    # Before a whole cycle has been recorded: the current wrench held.
+    np.testing.assert_array_equal(forecast(0, wrench[0]), np.tile(wrench[0], (length, 1)))
+    for k in range(1, 20):
+        ahead = forecast(k, wrench[k])
+    # w(k + j - P) + w(k) - w(k - P), for k = 19: the drift of 0.01 N per tick carried on.
+    expected = [wrench[19 + j - period] + wrench[19] - wrench[19 - period] for j in (1, 2, 3, 4)]
+    np.testing.assert_allclose(ahead, expected)
+    for k in range(20, 33):
+        ahead = forecast(k, wrench[k])
+    # Ticks past the end of the load case take the forecast of the end (the pose is held).
+    np.testing.assert_allclose(ahead[2], ahead[3])
+    np.testing.assert_allclose(ahead[2], wrench[end - period] + wrench[32] - wrench[32 - period])
+    # From the end on, the wrench is held.
+    np.testing.assert_array_equal(forecast(end, wrench[end]), np.tile(wrench[end], (length, 1)))
+    with pytest.raises(InputError) as err:
+        WrenchForecast(0, period, end)
+    assert err.value.field == "length"

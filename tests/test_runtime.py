@@ -21,7 +21,7 @@ from stewart_apc_drivers.simulated_rig.process import SimulatedRig, simulation_s
 from stewart_apc.drivers import DriverFault
 from stewart_apc.errors import InputError
 from stewart_apc.runtime.loop import COLUMNS, StartupFault, run
-from stewart_apc.runtime.rig import rig_from_dict
+from stewart_apc.runtime.rig import load_rig, rig_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-m", "stewart_apc", "run", "--config", str(ROOT / "rigs" / "sim.toml")]
@@ -306,3 +306,29 @@ def test_an_unstable_force_loop_is_caught_by_the_guard_within_ticks(tmp_path, in
     assert longest <= 3, below
     assert_devices_disabled(devices)
     assert summary.exit_code == 1
+
+
+@pytest.mark.timeout(60)
+def test_predictive_strategy_plans_over_the_rig_forecast_without_backlash(tmp_path, inner):
+    # A rig file asking for the planning strategy: the runtime previews the prescribed load
+    # case (three 1 s cycles, so the last cycle forecasts the wrench from the second on).
+    text = (ROOT / "rigs" / "sim.toml").read_text()
+    text = text.replace('strategy = "interval"', 'strategy = "predictive"')
+    text = text.replace('case = "hold"', 'case = "shear-x"')
+    text = text.replace("duration_scale = 1.0", "duration_scale = 0.02")
+    (tmp_path / "rig.toml").write_text(text)
+    rig = load_rig(tmp_path / "rig.toml")
+    assert rig.strategy == "predictive" and rig.case is not None
+    simulated = SimulatedRig(simulation_spec(rig))
+    try:
+        summary = run(simulated.connect(rig), 3.5, tmp_path / "ticks.csv")
+    finally:
+        simulated.close()
+    ran = [r for r in read_log(tmp_path / "ticks.csv") if r["phase"] == "run"]
+    assert summary.final_state.state == "completed", (summary.final_state, summary.faults)
+    assert summary.stats.ticks_below_threshold == 0
+    assert_backlash_free(ran, inner.limits.threshold)
+    assert {r["status"] for r in ran} <= {"optimal", "safe"}
+    poses = np.array([float(r["length_1_m"]) for r in ran])
+    assert np.ptp(poses) > 1e-4  # the platform moved through the load case
+    print("predictive on the rig: compute us p50", np.median([float(r["compute_us"]) for r in ran]))

@@ -36,8 +36,13 @@ first, then each sign box (one sign for the whole horizon) when the plan falls i
 
 Without a preview, or when the current tick has no safe command, the tick is the myopic
 problem and is solved by the ``qp`` strategy (Eqs. 16-18 on this tick alone, least
-violation when no preload is safe). The sparsity pattern of each program shape is built once
-and its values overwritten each tick.
+violation when no preload is safe).
+
+The program is small and dense (one command and one slack per block of held ticks) and goes
+to a dense backend through qpsolvers, PIQP by default (docs/predictive-preload.md measures
+the others). What depends only on the horizon's length (the blocking, the loop's response,
+the smoothness term) is built once per length; each tick fills in its forecast, and leaves
+out the rows that no command in the box can violate, which does not change the program.
 """
 
 from __future__ import annotations
@@ -46,11 +51,10 @@ import math
 import time
 import warnings
 from dataclasses import replace
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import qpsolvers
-import scipy.sparse as sp
 
 from stewart_apc.arrays import BoolArray, FloatArray
 from stewart_apc.errors import InputError
@@ -61,6 +65,11 @@ from stewart_apc_strategies.qp import QpStrategy
 
 # N: a predicted shortfall below a millinewton counts as none.
 _SLACK_TOL = 1e-3
+# PIQP's dense backend takes the small program as it is built; tolerances far below a
+# millinewton (the scaled preload's unit is f_max).
+_SETTINGS: dict[str, dict[str, Any]] = {
+    "piqp": {"backend": "dense", "eps_abs": 1e-9, "eps_rel": 1e-9},
+}
 
 
 class PredictiveStrategy(Strategy):
@@ -77,7 +86,7 @@ class PredictiveStrategy(Strategy):
         loop: tuple[FloatArray, FloatArray, FloatArray] | None = None,
         smoothing: float = 0.1,
         penalty: float = 1e4,
-        solver: str = "clarabel",
+        solver: str = "piqp",
     ):
         for field, value in (("time_constant", time_constant), ("tick", tick)):
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
@@ -89,15 +98,23 @@ class PredictiveStrategy(Strategy):
             horizon = max(2, round(3.0 * time_constant / tick))
         if isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 1:
             raise InputError("horizon", horizon, "must be a whole number of ticks >= 1")
-        self.myopic = QpStrategy(solver=solver)
+        if solver not in qpsolvers.available_solvers:
+            raise InputError(
+                "solver",
+                solver,
+                f"not an installed qpsolvers backend; installed: "
+                f"{', '.join(qpsolvers.available_solvers)}",
+            )
+        self.myopic = QpStrategy()
         self.solver = solver
         self.horizon = horizon
         self.smoothing = float(smoothing)
         self.penalty = float(penalty)
         self._A, self._b, self._c = _loop_model(loop, float(time_constant), float(tick))
         self._Phi, self._Gamma, self._rest = _prediction(self._A, self._b, self._c, horizon)
+        self._settings = _SETTINGS.get(solver, {})
         self._state: FloatArray | None = None
-        self._patterns: dict[tuple[int, ...], tuple[_Pattern, _Pattern]] = {}
+        self._layouts: dict[tuple[int, int], _Layout] = {}
 
     def preview_length(self) -> int:
         return self.horizon - 1
@@ -142,37 +159,44 @@ class PredictiveStrategy(Strategy):
         assert preview is not None
         scale = problem.limits.max_force
         m, n = problem.m, min(self.horizon, len(preview) + 1)
-        a = np.vstack([problem.a[None, :], preview.a[: n - 1]]) / scale
-        B = np.concatenate([problem.B[None], preview.B[: n - 1]])
-        # Reached preloads y = F + G x, per leg; before the first tick s_0 = rest * x_0.
-        gamma = self._Gamma[:n, :n].copy()
+        layout = self._layout(n, m)
+        a = np.empty((n, 6))
+        a[0], a[1:] = problem.a, preview.a[: n - 1]
+        a /= scale
+        B = np.empty((n, 6, m))
+        B[0], B[1:] = problem.B, preview.B[: n - 1]
+        # Reached preloads y = F + G v, per leg; before the first tick s_0 = rest * x_0.
         if state is None:
-            free = np.zeros((n, m))
+            gamma = self._Gamma[:n, :n].copy()
             gamma[:, 0] += self._Phi[:n] @ self._rest
+            G = np.kron(gamma, np.eye(m)) @ layout.T
+            free = np.zeros((n, m))
         else:
+            G = layout.G
             free = (self._Phi[:n] @ state.T) / scale
-        # Commands held over blocks (move blocking): x = T v, v one command per block.
-        T = np.kron(_blocking(n), np.eye(m))
-        G = np.kron(gamma, np.eye(m)) @ T
         F = free.ravel()
         # Forces f = f0 + M v over the horizon: (n * 6,) and (n * 6, blocks * m).
         M = np.einsum("jil,jlc->jic", B, G.reshape(n, m, -1)).reshape(6 * n, -1)
         f0 = (a + np.einsum("jil,jl->ji", B, free)).ravel()
-        D = (np.eye(n * m) - np.eye(n * m, k=-m)) @ T
-        d = np.zeros(n * m)
-        d[:m] = problem.start / scale
+        # Smoothness: w |D v - d|^2, d the step from the last command issued.
         w = self.smoothing
-        H = M.T @ M + G.T @ G + w * D.T @ D
-        q = M.T @ f0 + G.T @ F - w * D.T @ d
+        H = M.T @ M + G.T @ G + w * layout.DtD
+        q = M.T @ f0 + G.T @ F - (w / scale) * (layout.D0.T @ problem.start)
         best: tuple[FloatArray, float] | None = None
         best_cost = math.inf
         for sigma in problem.patterns:
-            program = _Program(problem, sigma, n, T.shape[1] // m, a[0], B[0], f0, M, H, q)
+            program = _Program(problem, sigma, layout, a[0], B[0], f0, M, H, q)
             z, cost = self._on_boxes(program)
             if z is not None and cost < best_cost:
-                shortfall = float(z[program.k * m :].max()) * scale
+                shortfall = float(z[layout.k * m :].max()) * scale
                 best, best_cost = (z[:m] * scale, shortfall), cost
         return best
+
+    def _layout(self, n: int, m: int) -> _Layout:
+        layout = self._layouts.get((n, m))
+        if layout is None:
+            layout = self._layouts[n, m] = _Layout.of(self._Gamma[:n, :n], m)
+        return layout
 
     def _on_boxes(self, program: _Program) -> tuple[FloatArray | None, float]:
         """The best plan over the sign boxes: one sign of the redundant preload for the whole
@@ -192,7 +216,7 @@ class PredictiveStrategy(Strategy):
             hull = redundant_hull(problem, False)
             assert hull is not None
             z, cost = self._on_box(program, hull)
-            nx = program.k * problem.m
+            nx = program.layout.k * problem.m
             if z is None or inside_redundant_range(z[:nx] * scale, problem, GAP_TOL * scale):
                 return z, cost
         tried = [self._on_box(program, box) for box in boxes]
@@ -201,11 +225,11 @@ class PredictiveStrategy(Strategy):
     def _on_box(
         self, program: _Program, box: tuple[FloatArray, FloatArray]
     ) -> tuple[FloatArray | None, float]:
-        """The horizon QP with every command in ``box`` (newtons): its solution ``z = (x, t)``
+        """The horizon QP with every command in ``box`` (newtons): its solution ``z = (v, t)``
         and cost, ``(None, inf)`` when the current tick has no safe command in it."""
-        problem, n, k = program.problem, program.n, program.k
+        problem, layout, sigma = program.problem, program.layout, program.sigma
+        k, m = layout.k, layout.m
         scale = problem.limits.max_force
-        m = problem.m
         nx = k * m
         lb, ub = box[0] / scale, box[1] / scale
         lower, upper = np.tile(lb, k), np.tile(ub, k)
@@ -217,83 +241,87 @@ class PredictiveStrategy(Strategy):
             upper[:m] = np.minimum(ub, start + step)
             if np.any(lower[:m] > upper[:m]):
                 return None, math.inf
-        rate = window and k > 1
         lo, hi = (v / scale for v in problem.safe_bounds)
-        # The horizon's upper rows only when some box point could reach f_max - f_sm.
-        reach = np.abs(program.M) @ np.maximum(np.abs(lower), np.abs(upper))
-        upper_rows = bool(np.any(program.sigma * program.f0 + reach > hi))
+        B0, a0 = sigma * program.B0, sigma * program.a0
+        if m == 1 and not _first_command_reaches(B0[:, 0], a0, lo, hi, lower[0], upper[0]):
+            return None, math.inf
+        M, f0 = sigma * program.M, sigma * program.f0
+        # Rows no command in the box can violate are left out: the program is the same.
+        above, below = np.maximum(M, 0.0), np.minimum(M, 0.0)
+        low_rows = f0 + above @ lower + below @ upper < lo
+        high_rows = f0 + above @ upper + below @ lower > hi
         G, h = _constraints(
-            program.sigma * program.B0,
-            program.sigma * program.M,
-            program.sigma * program.a0 - lo,
-            hi - program.sigma * program.a0,
-            program.sigma * program.f0 - lo,
-            hi - program.sigma * program.f0,
-            lower,
-            upper,
-            step if rate else None,
-            upper_rows,
-            n,
-            k,
-            m,
+            B0, a0, M, f0, lo, hi, low_rows, high_rows, layout, step if window else None
         )
         P = np.zeros((nx + k, nx + k))
         P[:nx, :nx] = 2.0 * program.H
         c = np.concatenate([2.0 * program.q, np.full(k, self.penalty)])
-        z = self._run(P, c, G, h, (n, k, m, int(rate), int(upper_rows)))
+        bounds = (np.concatenate([lower, np.zeros(k)]), np.concatenate([upper, np.full(k, np.inf)]))
+        z = self._run(P, c, G, h, bounds)
         if z is None:
             return None, math.inf
         x = z[:nx]
         return z, float(x @ program.H @ x + 2.0 * program.q @ x + self.penalty * z[nx:].sum())
 
     def _run(
-        self, P: FloatArray, c: FloatArray, G: FloatArray, h: FloatArray, key: tuple[int, ...]
+        self,
+        P: FloatArray,
+        c: FloatArray,
+        G: FloatArray,
+        h: FloatArray,
+        bounds: tuple[FloatArray, FloatArray],
     ) -> FloatArray | None:
-        """Solve through the backend; the sparse patterns of ``P`` and ``G`` of a program shape
-        are built once (every entry the layout can fill) and refilled each tick."""
-        cached = self._patterns.get(key)
-        if cached is None:
-            n, k, m, rate, upper_rows = key
-            one = np.ones(1)
-            blocked = np.tril(np.ones((n, n))) @ _blocking(n)
-            structure, _ = _constraints(
-                np.ones((6, m)),
-                np.kron(blocked, np.ones((6, m))).astype(float),
-                np.ones(6),
-                np.ones(6),
-                np.ones(6 * n),
-                np.ones(6 * n),
-                np.tile(one, k * m),
-                np.tile(one, k * m),
-                1.0 if rate else None,
-                bool(upper_rows),
-                n,
-                k,
-                m,
-            )
-            dense_P = np.zeros(P.shape)
-            dense_P[: k * m, : k * m] = 1.0
-            cached = self._patterns[key] = (_Pattern.of(dense_P != 0), _Pattern.of(structure != 0))
-        P_pattern, G_pattern = cached
+        """Solve through the backend (dense, with the settings of :data:`_SETTINGS`)."""
         with warnings.catch_warnings():
             # Backends warn on infeasible problems; infeasibility is an expected answer here.
             warnings.simplefilter("ignore")
             solution = qpsolvers.solve_problem(
-                qpsolvers.Problem(P_pattern.filled(P), c, G_pattern.filled(G), h),
+                qpsolvers.Problem(P, c, G, h, lb=bounds[0], ub=bounds[1]),
                 solver=self.solver,
+                **self._settings,
             )
         return np.asarray(solution.x, dtype=float) if solution.found else None
 
 
+class _Layout(NamedTuple):
+    """What an ``n``-tick horizon of ``k`` blocks of ``m`` commands keeps from tick to tick:
+    the blocking ``T`` (n m, k m); the reached preloads of the blocks' commands with the leg
+    at rest, ``G = (Gamma (x) I) T``; the smoothness term ``D^T D`` of the command steps
+    ``D v`` and the first one's rows ``D0`` (m, k m), the step from the last command issued;
+    which block's slack each horizon row takes, ``per_tick`` (6 n, k); the rate rows
+    ``v_j - v_{j-1}`` between blocks, ``rates`` ((k - 1) m, k m)."""
+
+    n: int
+    k: int
+    m: int
+    T: FloatArray
+    G: FloatArray
+    DtD: FloatArray
+    D0: FloatArray
+    per_tick: FloatArray
+    rates: FloatArray
+
+    @classmethod
+    def of(cls, gamma: FloatArray, m: int) -> _Layout:
+        n = len(gamma)
+        blocks = _blocking(n)
+        k = blocks.shape[1]
+        eye = np.eye(m)
+        # kron's result type is loose for mypy; the values are float64 already.
+        T = np.kron(blocks, eye).astype(np.float64)
+        D = (np.eye(n * m) - np.eye(n * m, k=-m)) @ T
+        rates = (np.eye(k * m) - np.eye(k * m, k=-m))[m:]
+        per_tick = np.kron(blocks, np.ones((6, 1))).astype(np.float64)
+        return cls(n, k, m, T, np.kron(gamma, eye) @ T, D.T @ D, D[:m], per_tick, rates)
+
+
 class _Program(NamedTuple):
-    """One tick's horizon QP under one sign pattern, before the box: ``n`` ticks, ``k``
-    blocks, forces ``f0 + M v`` over the horizon, cost ``v H v + 2 q v``, the current tick's
-    ``a0``, ``B0``."""
+    """One tick's horizon QP under one sign pattern, before the box: forces ``f0 + M v``
+    over the horizon, cost ``v H v + 2 q v``, the current tick's ``a0``, ``B0``."""
 
     problem: PreloadProblem
     sigma: float
-    n: int
-    k: int
+    layout: _Layout
     a0: FloatArray
     B0: FloatArray
     f0: FloatArray
@@ -302,67 +330,57 @@ class _Program(NamedTuple):
     q: FloatArray
 
 
-class _Pattern(NamedTuple):
-    """A sparse matrix whose structure is fixed and whose values are refilled in place."""
-
-    matrix: sp.csc_matrix
-    mask: BoolArray
-
-    @classmethod
-    def of(cls, mask: BoolArray) -> _Pattern:
-        matrix = sp.csc_matrix(mask.astype(float))
-        # csc stores column by column, rows ascending: the order of mask.T's True entries.
-        return cls(matrix, mask.T.copy())
-
-    def filled(self, dense: FloatArray) -> sp.csc_matrix:
-        self.matrix.data[:] = dense.T[self.mask]
-        return self.matrix
+def _first_command_reaches(
+    B0: FloatArray, a0: FloatArray, lo: float, hi: float, lower: float, upper: float
+) -> bool:
+    """Whether some command in ``[lower, upper]`` keeps ``lo <= a0 + B0 x <= hi`` (one
+    redundant leg, signs folded in): the intersection of each leg's interval."""
+    first, last = lower, upper
+    for b, f in zip(B0.tolist(), a0.tolist(), strict=True):
+        if b > 0.0:
+            first, last = max(first, (lo - f) / b), min(last, (hi - f) / b)
+        elif b < 0.0:
+            first, last = max(first, (hi - f) / b), min(last, (lo - f) / b)
+        elif not lo <= f <= hi:
+            return False
+    return first <= last
 
 
 def _constraints(
     B0: FloatArray,
+    a0: FloatArray,
     M: FloatArray,
-    low0: FloatArray,
-    high0: FloatArray,
-    low: FloatArray,
-    high: FloatArray,
-    lower: FloatArray,
-    upper: FloatArray,
+    f0: FloatArray,
+    lo: float,
+    hi: float,
+    low_rows: BoolArray,
+    high_rows: BoolArray,
+    layout: _Layout,
     step: float | None,
-    upper_rows: bool,
-    n: int,
-    k: int,
-    m: int,
 ) -> tuple[FloatArray, FloatArray]:
-    """``G z <= h`` on ``z = (x, t)``, signs folded in: the current tick's safe zone
-    ``-B0 x_0 <= low0``, ``B0 x_0 <= high0``; the horizon's ``-M x - t <= low`` and, with
-    ``upper_rows``, ``M x - t <= high`` (one ``t_b`` per block's ticks); ``t >= 0``; the
-    box; and the rate ``|v_j - v_{j-1}| <= step`` between blocks when ``step`` is given
-    (``n`` ticks, ``k`` blocks of ``m`` commands)."""
+    """``G z <= h`` on ``z = (v, t)``, signs folded in: the current tick's safe zone
+    ``lo <= a0 + B0 v_0 <= hi``; the horizon's ``f0 + M v + t >= lo`` on ``low_rows`` and
+    ``f0 + M v - t <= hi`` on ``high_rows`` (one ``t_b`` per block's ticks); and the rate
+    ``|v_j - v_{j-1}| <= step`` between blocks when ``step`` is given. The box and
+    ``t >= 0`` are the program's bounds."""
+    k, m = layout.k, layout.m
     nx = k * m
-    rates = (k - 1) * m if step is not None else 0
-    soft = 12 * n if upper_rows else 6 * n
-    G = np.zeros((12 + soft + k + 2 * nx + 2 * rates, nx + k))
+    n_low, n_high = int(low_rows.sum()), int(high_rows.sum())
+    rates = len(layout.rates) if step is not None else 0
+    G = np.zeros((12 + n_low + n_high + 2 * rates, nx + k))
     h = np.empty(len(G))
-    G[:6, :m], h[:6] = -B0, low0
-    G[6:12, :m], h[6:12] = B0, high0
-    per_tick = np.kron(_blocking(n), np.ones((6, 1)))
+    G[:6, :m], h[:6] = -B0, a0 - lo
+    G[6:12, :m], h[6:12] = B0, hi - a0
     r = 12
-    G[r : r + 6 * n, :nx], G[r : r + 6 * n, nx:], h[r : r + 6 * n] = -M, -per_tick, low
-    r += 6 * n
-    if upper_rows:
-        G[r : r + 6 * n, :nx], G[r : r + 6 * n, nx:], h[r : r + 6 * n] = M, -per_tick, high
-        r += 6 * n
-    G[r : r + k, nx:], h[r : r + k] = -np.eye(k), 0.0
-    r += k
-    G[r : r + nx, :nx], h[r : r + nx] = np.eye(nx), upper
-    r += nx
-    G[r : r + nx, :nx], h[r : r + nx] = -np.eye(nx), -lower
-    r += nx
+    G[r : r + n_low, :nx], G[r : r + n_low, nx:] = -M[low_rows], -layout.per_tick[low_rows]
+    h[r : r + n_low] = f0[low_rows] - lo
+    r += n_low
+    G[r : r + n_high, :nx], G[r : r + n_high, nx:] = M[high_rows], -layout.per_tick[high_rows]
+    h[r : r + n_high] = hi - f0[high_rows]
+    r += n_high
     if step is not None:
-        D = (np.eye(nx) - np.eye(nx, k=-m))[m:]
-        G[r : r + rates, :nx], h[r : r + rates] = D, step
-        G[r + rates :, :nx], h[r + rates :] = -D, step
+        G[r : r + rates, :nx], G[r + rates :, :nx] = layout.rates, -layout.rates
+        h[r:] = step
     return G, h
 
 

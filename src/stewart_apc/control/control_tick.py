@@ -9,6 +9,10 @@ The same code runs in the simulation and on the rig (docs/architecture.md, "One 
 3. Eq. 22 turns the preload error into the ballscrew position ``x_bd``, and a position loop
    turns that into the velocity the EPOS2's velocity mode takes.
 
+A strategy that plans over the ticks to come (:meth:`Strategy.preview_length`) gets a
+preview when the caller passes the trajectory ahead (:class:`~.forecast.Upcoming`): the
+dynamics model on those desired states and the forecast wrench (:class:`~.forecast.WrenchForecast`).
+
 Optionally (all off by default) the set-point is conditioned so the loop can follow it
 (docs/loop-analysis.md): a Butterworth low-pass on the measured wrench before the dynamics
 model (:class:`WrenchLowPass`), and a deadband and a rate limit on the strategy's preload
@@ -27,6 +31,7 @@ from scipy import signal
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.control.force_control import ForceController
+from stewart_apc.control.forecast import Upcoming, WrenchForecast
 from stewart_apc.control.redundant_leg import RedundantLegParams
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import ActuatorLimits
@@ -230,7 +235,8 @@ class ControlTick:
     ``wrench_cutoff_hz`` a Butterworth low-pass of ``wrench_filter_order`` (1 or 2) on the
     measured wrench before the dynamics model (:class:`WrenchLowPass`);
     ``preload_deadband`` (N) and ``preload_rate_limit`` (N/s) on the strategy's preload
-    (:func:`condition_preload`), which never leave the safe zone.
+    (:func:`condition_preload`), which never leave the safe zone. ``forecast`` forecasts
+    the wrench of the ticks a planning strategy previews; without it no preview is built.
     """
 
     def __init__(
@@ -247,6 +253,7 @@ class ControlTick:
         wrench_filter_order: int = 2,
         preload_rate_limit: float | None = None,
         preload_deadband: float | None = None,
+        forecast: WrenchForecast | None = None,
     ):
         for name, value in (
             ("preload_rate_limit", preload_rate_limit),
@@ -270,6 +277,7 @@ class ControlTick:
             else WrenchLowPass(wrench_cutoff_hz, tick, wrench_filter_order)
         )
         self.deadband = preload_deadband
+        self.forecast = forecast
         self.max_step = None if preload_rate_limit is None else preload_rate_limit * tick
         self.previous: FloatArray | None = None
         self.sign = "auto"
@@ -280,7 +288,11 @@ class ControlTick:
         self.force.reset(measured_preload / self.stiffness)
         self.target = self.force.delta + redundant_change
 
-    def __call__(self, desired: Desired, measurement: Measurement) -> TickOutput:
+    def __call__(
+        self, desired: Desired, measurement: Measurement, upcoming: Upcoming | None = None
+    ) -> TickOutput:
+        """One tick; ``upcoming``, the trajectory after it, previews the ticks to come
+        (with the wrench from :attr:`forecast`) for a strategy that plans over them."""
         wrench = measurement.wrench
         if self.wrench_filter is not None:
             wrench = self.wrench_filter(wrench)
@@ -288,9 +300,14 @@ class ControlTick:
             desired.pose[None], desired.twist[None], desired.accel[None], wrench[None]
         )
         a, B = affine.a[0], affine.B[0]
+        preview = None
+        if upcoming is not None and self.forecast is not None:
+            wrenches = self.forecast(upcoming.tick, wrench)
+            ahead = self.model.affine(upcoming.pose, upcoming.twist, upcoming.accel, wrenches)
+            preview = PreloadPreview(ahead.a, ahead.B)
         previous = self.previous
         solution, problem, self.sign = solve_preload(
-            self.strategy, a, B, self.limits, previous, self.sign
+            self.strategy, a, B, self.limits, previous, self.sign, preview
         )
         if previous is not None and (self.deadband is not None or self.max_step is not None):
             solution = condition_preload(solution, problem, previous, self.deadband, self.max_step)

@@ -33,6 +33,7 @@ from stewart_apc.control.control_tick import (
     TickOutput,
     solve_preload,
 )
+from stewart_apc.control.forecast import Upcoming, WrenchForecast
 from stewart_apc.control.redundant_leg import leg_parameters
 from stewart_apc.drivers import load_driver
 from stewart_apc.drivers.base import Driver
@@ -42,7 +43,7 @@ from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
 from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.model.trajectories import platform_trajectory
-from stewart_apc.preload.problem import Status
+from stewart_apc.preload.problem import PreloadPreview, Status
 from stewart_apc.preload.registry import load_strategy
 from stewart_apc.preload.safe_zone import redundant_ranges
 from stewart_apc.runtime.backlash_guard import (
@@ -289,7 +290,9 @@ def run(
     tick = control_tick(rig)
     # The whole trajectory is computed before the drives are enabled: at 1 kHz a load case
     # takes longer than the controller's hold timeout.
-    setpoints = Setpoints.of(rig, max(1, round(duration * rig.rate_hz)))
+    setpoints = Setpoints.of(
+        rig, max(1, round(duration * rig.rate_hz)), tick.strategy.preview_length()
+    )
     log = ThreadedLog(TickLog(log_path, COLUMNS))
     stop = StopRequest() if stop is None else stop
     # Asked for before any thread starts, so that the driver cycle and the watchdogs
@@ -330,28 +333,47 @@ def run(
 
 
 def control_tick(rig: Rig) -> ControlTick:
-    """The rig's control tick, run once at home so the first real tick is a warm one."""
+    """The rig's control tick, run once at home so the first real tick is a warm one (with
+    a preview of the home pose held, when its strategy plans ahead)."""
     platform = rig.platform
+    strategy = load_strategy(rig.strategy, **rig.strategy_options)
+    ahead = strategy.preview_length()
     tick = ControlTick(
         make_model(rig.model, platform),
-        load_strategy(rig.strategy, **rig.strategy_options),
+        strategy,
         platform.limits,
         leg_parameters(platform, rig.params),
         1.0 / rig.rate_hz,
         rig.position_gain,
         float(rig.drivers["redundant_leg"]["max_velocity"]),
         **rig.conditioning,
+        forecast=wrench_forecast(rig, ahead) if ahead else None,
     )
-    zero = np.zeros((1, 6))
-    affine = tick.model.affine(platform.home[None], zero, zero, zero)
-    solve_preload(tick.strategy, affine.a[0], affine.B[0], platform.limits, None, "auto")
+    zero = np.zeros((1 + ahead, 6))
+    home = np.repeat(platform.home[None], 1 + ahead, axis=0)
+    affine = tick.model.affine(home, zero, zero, zero)
+    preview = PreloadPreview(affine.a[1:], affine.B[1:]) if ahead else None
+    solve_preload(tick.strategy, affine.a[0], affine.B[0], platform.limits, None, "auto", preview)
     return tick
+
+
+def wrench_forecast(rig: Rig, length: int) -> WrenchForecast:
+    """The wrench forecast of a planning strategy's preview on the rig, which knows the
+    trajectory but not the specimen: the last cycle of a load case of several cycles,
+    else the current wrench held."""
+    case = rig.case
+    if case is None:
+        return WrenchForecast(length, 0, 0)
+    period = round(rig.rate_hz / case.frequency) if case.cycles > 1 else 0
+    return WrenchForecast(length, period, math.ceil(case.duration * rig.rate_hz))
 
 
 @dataclass(frozen=True)
 class Setpoints:
     """The desired states of a run, tick by tick; a load case holds its last pose after it
-    ends, so only its own length is stored, whatever the run's duration."""
+    ends, so only its own length is stored, whatever the run's duration, and ``ahead``
+    rows more of pose, twist and acceleration repeat the last one, for the preview of a
+    strategy that plans over the ticks to come (:meth:`upcoming`)."""
 
     pose: FloatArray
     twist: FloatArray
@@ -360,7 +382,7 @@ class Setpoints:
     legs: list[LegLengthCommand]
 
     @classmethod
-    def of(cls, rig: Rig, ticks: int) -> Setpoints:
+    def of(cls, rig: Rig, ticks: int, ahead: int = 0) -> Setpoints:
         platform, rate = rig.platform, rig.rate_hz
         if rig.case is None:
             pose, twist, accel = platform.home[None], np.zeros((1, 6)), np.zeros((1, 6))
@@ -372,6 +394,9 @@ class Setpoints:
             )
         lengths = leg_geometry(platform, pose).lengths
         legs = [LegLengthCommand(tuple(row)) for row in lengths[:, :6].tolist()]
+        pose, twist, accel = (
+            np.concatenate([v, np.repeat(v[-1:], ahead, axis=0)]) for v in (pose, twist, accel)
+        )
         return cls(pose, twist, accel, lengths[:, 6] - lengths[0, 6], legs)
 
     def index(self, k: int) -> int:
@@ -380,6 +405,12 @@ class Setpoints:
     def desired(self, k: int) -> Desired:
         i = self.index(k)
         return Desired(self.pose[i], self.twist[i], self.accel[i], float(self.change[i]))
+
+    def upcoming(self, k: int, count: int) -> Upcoming:
+        """The ``count`` ticks after tick ``k`` (views of the stored rows)."""
+        i = self.index(k) + 1
+        j = i + count
+        return Upcoming(k, self.pose[i:j], self.twist[i:j], self.accel[i:j])
 
 
 def _run(
@@ -415,6 +446,7 @@ def _run(
     last: dict[str, Any] = {}
     logging = {"failed": False}
     offset = 0.0
+    ahead = tick.strategy.preview_length()
 
     def log_row(
         phase: str,
@@ -484,7 +516,8 @@ def _run(
                     np.array([telemetry.load_stud]),
                     actuator.position - offset,
                 )
-                out = tick(setpoints.desired(k), measurement)
+                upcoming = setpoints.upcoming(k, ahead) if ahead else None
+                out = tick(setpoints.desired(k), measurement, upcoming)
                 hexapod.write(setpoints.legs[setpoints.index(k)])
                 cycle.command(VelocityCommand(out.velocity))
                 compute = time.perf_counter() - started

@@ -18,6 +18,7 @@ import pytest
 from stewart_apc.cli import build_parser, main
 from stewart_apc.cli import common as cli_common
 from stewart_apc.cli.strategies import GROUP, installed_strategies, literal_summary
+from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.presets import available_presets
 from stewart_apc.preload.registry import available_strategies
 
@@ -98,6 +99,14 @@ def choices(command: str) -> list[tuple[str, str]]:
 
 
 RUNS = [(command, option, value) for command in BASE for option, value in choices(command)]
+# A preset with several redundant legs: the default interval strategy handles one, so its
+# runs use qp, and the force-tracking and experiment simulations refuse it by design.
+SEVERAL_LEGS = {
+    "solve": ["--strategy", "qp"],
+    "compare": ["--strategies", "qp"],
+    "simulate optimisation": ["--strategy", "qp"],
+}
+ONE_LEG_ONLY = {"simulate force-control", "simulate experiment"}
 
 
 def finite_json(text: str):
@@ -120,10 +129,11 @@ def numbers(data):
         yield data
 
 
-def check_sane(command: str, data) -> None:
+def check_sane(command: str, data, m: int = 1) -> None:
     assert all(math.isfinite(v) for v in numbers(data))
     if command == "efficiency":
-        assert data["usable"] is not None and len(data["points"]) == 3
+        # Table 3's usable range is the one redundant leg's: with several, leg 7's alone
+        assert (m > 1 or data["usable"] is not None) and len(data["points"]) == 3
     elif command == "solve":
         assert data["status"] in ("optimal", "safe", "danger", "infeasible")
         assert len(data["leg_forces"]) == 6 and len(data["a"]) == 6
@@ -157,8 +167,15 @@ def test_each_command_offers_choices_that_are_run():
 @pytest.mark.parametrize(("command", "option", "value"), RUNS, ids=lambda v: str(v))
 def test_every_choice_runs(capsys, command, option, value):
     argv = [*BASE[command], option, value, "--json"]
+    m = load_platform(value).n_redundant if option == "--platform" else 1
+    if m > 1 and command in ONE_LEG_ONLY:
+        assert main(argv) == 2
+        assert f"one redundant leg (m = 1); this platform has m = {m}" in capsys.readouterr().err
+        return
+    if m > 1:
+        argv += SEVERAL_LEGS.get(command, [])
     assert main(argv) == 0, capsys.readouterr().err
-    check_sane(command, finite_json(capsys.readouterr().out))
+    check_sane(command, finite_json(capsys.readouterr().out), m)
 
 
 @pytest.mark.parametrize("command", list(BASE))

@@ -90,6 +90,24 @@ def test_pareto_front_keeps_exactly_the_non_dominated(paper):
     ]
 
 
+def test_pareto_front_is_thinned_to_peaks_apart_by_its_step_and_keeps_both_ends(paper):
+    from dataclasses import replace
+
+    e = paper.evaluate(np.array([0.0, 0.0, -591.7, 0.0, 0.0, -136.5]))
+    # a polish's run: peaks 0.5-2 N apart, then a real step, then the least peak close by
+    points = [(0.30, 900.0), (0.29, 899.5), (0.28, 897.0), (0.27, 880.0), (0.26, 878.0)]
+    evaluations = [
+        replace(e, x=(float(k),), measure=q, peak_preload_N=p) for k, (q, p) in enumerate(points)
+    ]
+    assert [(f.measure, f.peak_preload_N) for f in pareto_front(evaluations)] == [
+        (0.30, 900.0),
+        (0.26, 878.0),
+    ]
+    # a front narrower than the step is its best point
+    close = [replace(f, peak_preload_N=900.0 - k) for k, f in enumerate(evaluations[:3])]
+    assert [f.measure for f in pareto_front(close)] == [0.30]
+
+
 def test_exact_check_with_the_rigid_model_agrees_on_the_inner_placement(paper):
     check = exact_check(paper, np.array([0.0, 0.0, -591.7, 0.0, 0.0, -136.5]))
     assert check.agree and check.poses == 13

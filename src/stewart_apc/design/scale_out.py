@@ -22,8 +22,6 @@ from stewart_apc.errors import InputError
 if TYPE_CHECKING:  # distributed is imported when a cluster is asked for
     from distributed import Client
 
-# distributed's Client, LocalCluster, scatter and gather carry no annotations: the calls
-# below are marked for mypy's strict mode.
 CHUNKS_PER_WORKER = 2
 WORKER_MEMORY = "1GiB"
 
@@ -41,12 +39,12 @@ class DaskMap:
 
     def __call__(self, problem: DesignProblem, xs: list[FloatArray]) -> list[Evaluation]:
         if self._sent is None or self._sent[0] is not problem:
-            self._sent = (problem, self.client.scatter(problem, broadcast=True, hash=False))  # type: ignore[no-untyped-call]
+            self._sent = (problem, self.client.scatter(problem, broadcast=True, hash=False))
         remote = self._sent[1]
         parts = [p for p in np.array_split(np.arange(len(xs)), self.workers * CHUNKS_PER_WORKER)]
         chunks = [[xs[i] for i in part] for part in parts if len(part)]
         futures = self.client.map(evaluate_all, [remote] * len(chunks), chunks, pure=False)
-        gathered = self.client.gather(futures)  # type: ignore[no-untyped-call]
+        gathered = self.client.gather(futures)
         return [e for chunk in gathered for e in chunk]
 
 
@@ -58,7 +56,7 @@ def dask_client(scheduler: str | None = None, workers: int = 2) -> Iterator[Clie
 
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout=10)  # type: ignore[no-untyped-call]
+            client = Client(scheduler, timeout=10)
         except (OSError, TimeoutError, ValueError) as error:
             raise InputError(
                 "--scheduler", scheduler, f"no Dask scheduler answers: {error}"
@@ -69,7 +67,7 @@ def dask_client(scheduler: str | None = None, workers: int = 2) -> Iterator[Clie
     if workers < 1:
         raise InputError("--workers", workers, "must be at least 1")
     with (
-        LocalCluster(  # type: ignore[no-untyped-call]
+        LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
@@ -77,6 +75,6 @@ def dask_client(scheduler: str | None = None, workers: int = 2) -> Iterator[Clie
             dashboard_address=None,
             silence_logs=logging.ERROR,
         ) as cluster,
-        Client(cluster) as client,  # type: ignore[no-untyped-call]
+        Client(cluster) as client,
     ):
         yield client

@@ -28,6 +28,10 @@ from stewart_apc.arrays import FloatArray
 from stewart_apc.design.evaluation import DesignProblem, Evaluation, evaluate_all
 from stewart_apc.errors import InputError
 
+# Peak preloads closer than this are one design on a rig (the load cell's noise is
+# +-6 N); the local polish leaves runs of such points along the ridge it climbs.
+FRONT_STEP_N = 5.0
+
 EvaluationMap = Callable[[DesignProblem, list[FloatArray]], list[Evaluation]]
 """Scores a list of design vectors of one problem, in order."""
 
@@ -145,14 +149,25 @@ def search(
 
 def pareto_front(evaluations: Sequence[Evaluation]) -> tuple[Evaluation, ...]:
     """The evaluations no other beats on both objectives (larger measure, smaller peak
-    preload), best measure first, repeats of one design vector once."""
+    preload), best measure first, repeats of one design vector once, thinned to points
+    whose peak preloads differ by at least :data:`FRONT_STEP_N`: from the best measure
+    on, a point is kept when its peak is that much below the last one kept, and the front's
+    least peak preload ends it in place of a kept point closer than that."""
     unique = {e.x: e for e in evaluations if np.isfinite(e.peak_preload_N)}
     ordered = sorted(unique.values(), key=lambda e: (-e.measure, e.peak_preload_N))
     front: list[Evaluation] = []
     for e in ordered:
         if not front or e.peak_preload_N < front[-1].peak_preload_N:
             front.append(e)
-    return tuple(front)
+    if not front:
+        return ()
+    thinned = [front[0]]
+    for e in front[1:]:
+        if thinned[-1].peak_preload_N - e.peak_preload_N >= FRONT_STEP_N:
+            thinned.append(e)
+    if len(thinned) > 1:
+        thinned[-1] = front[-1]
+    return tuple(thinned)
 
 
 @dataclass(frozen=True)

@@ -79,13 +79,22 @@ def inside_redundant_range(preload: FloatArray, problem: PreloadProblem, tol: fl
 def safe_zone_rows(
     problem: PreloadProblem, sigma: float, scale: float
 ) -> tuple[FloatArray, FloatArray]:
+    """:func:`batched_safe_zone_rows` of one problem: ``G`` (12, m) and ``h`` (12,)."""
+    return batched_safe_zone_rows(problem.a, problem.B, problem.limits, sigma, scale)
+
+
+def batched_safe_zone_rows(
+    a: FloatArray, B: FloatArray, limits: ActuatorLimits, sigma: float, scale: float
+) -> tuple[FloatArray, FloatArray]:
     r"""Eq. 18 under pattern ``sigma`` as :math:`G x \le h` (12 rows) in the scaled preload
     :math:`x = f_r / s`: :math:`-\sigma B x \le (\sigma a - \ell)/s` and
-    :math:`\sigma B x \le (u - \sigma a)/s`."""
-    lo, hi = problem.safe_bounds
-    sB = sigma * problem.B
-    sa = sigma * problem.a
-    return np.vstack([-sB, sB]), np.concatenate([sa - lo, hi - sa]) / scale
+    :math:`\sigma B x \le (u - \sigma a)/s`, with :math:`\ell = f_{bt} + f_{sm}` and
+    :math:`u = f_{max} - f_{sm}`; ``a`` (..., 6) and ``B`` (..., 6, m), any leading batch
+    axes, give ``G`` (..., 12, m) and ``h`` (..., 12)."""
+    lo, hi = limits.threshold + limits.margin, limits.max_force - limits.margin
+    sB = sigma * B
+    sa = sigma * a
+    return np.concatenate([-sB, sB], axis=-2), np.concatenate([sa - lo, hi - sa], axis=-1) / scale
 
 
 def redundant_boxes(problem: PreloadProblem, window: bool) -> list[tuple[FloatArray, FloatArray]]:

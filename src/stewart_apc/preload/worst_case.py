@@ -42,7 +42,7 @@ import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.model.description import ActuatorLimits
-from stewart_apc.preload.safe_zone import redundant_ranges
+from stewart_apc.preload.safe_zone import batched_safe_zone_rows, redundant_ranges
 
 PATTERNS = (1.0, -1.0)
 
@@ -79,7 +79,7 @@ def largest_margins(
     each sample under pattern ``sigma``."""
     scale = limits.max_force
     n, m = len(a), B.shape[2]
-    G, h = _safe_rows(a, B, limits, sigma, scale)
+    G, h = batched_safe_zone_rows(a, B, limits, sigma, scale)
     rows = np.concatenate([G, np.ones((n, 12, 1))], axis=2)
     cost = np.append(np.zeros(m), -1.0)
     lower = np.append(np.full(m, bounds.lower / scale), -np.inf)
@@ -102,7 +102,7 @@ def least_preloads(
     safe = largest_margins(a, B, limits, sigma, bounds) >= 0.0
     if not safe.any():
         return out
-    G, h = _safe_rows(a[safe], B[safe], limits, sigma, scale)
+    G, h = batched_safe_zone_rows(a[safe], B[safe], limits, sigma, scale)
     k = len(G)
     eye = np.broadcast_to(np.eye(m), (k, m, m))
     ones = np.ones((k, m, 1))
@@ -123,18 +123,6 @@ def least_preloads(
         raise RuntimeError("the least-preload program did not solve")
     out[safe] = z[:, m] * scale
     return out
-
-
-def _safe_rows(
-    a: FloatArray, B: FloatArray, limits: ActuatorLimits, sigma: float, scale: float
-) -> tuple[FloatArray, FloatArray]:
-    r"""Eq. 18 under ``sigma`` as :math:`G_k x \le h_k` (12 rows per sample) in the scaled
-    preload, the batch form of :func:`~stewart_apc.preload.safe_zone.safe_zone_rows`."""
-    lo, hi = limits.threshold + limits.margin, limits.max_force - limits.margin
-    sB, sa = sigma * B, sigma * a
-    G = np.concatenate([-sB, sB], axis=1)
-    h = np.concatenate([sa - lo, hi - sa], axis=1) / scale
-    return G, h
 
 
 def _solve_blocks(

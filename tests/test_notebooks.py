@@ -100,6 +100,17 @@ def check_strategy_plugin(s):
     assert warm["interval"] < first["interval"]
 
 
+def check_redundant_leg_design(s):
+    # Table 3's ranking (inner above upper), a found placement beating both, and the octapod
+    # through the optimisation simulation: no violations, less preload than the inner leg.
+    assert s["paper_upper_measure"] < 0 < s["paper_inner_measure"]
+    assert s["found_measure"] > s["paper_inner_measure"]
+    assert s["found_peak_N"] < s["paper_inner_peak_N"]
+    assert s["octapod_margin_N"] > s["inner_margin_N"]
+    assert s["violations"] == {"paper-inner": 0, "octapod": 0}
+    assert s["simulated_peak_N"]["octapod"] < s["simulated_peak_N"]["paper-inner"]
+
+
 CHECKS = {
     "01_distribution_efficiency": check_distribution_efficiency,
     "02_preload_optimisation": check_preload_optimisation,
@@ -107,6 +118,7 @@ CHECKS = {
     "04_backlash_experiment": check_backlash_experiment,
     "05_meshcat_tour": check_meshcat_tour,
     "06_writing_a_strategy_plugin": check_strategy_plugin,
+    "07_redundant_leg_design": check_redundant_leg_design,
 }
 
 

@@ -140,3 +140,30 @@ def test_both_redundant_legs_of_a_two_leg_platform_show_in_their_colour(
     # 300 N on each redundant leg preloads legs 1-6 into the safe zone: green, no red
     shot = zone_pixels(png)
     assert shot["green"] > 500 and shot["red"] < 0.05 * shot["green"]
+
+
+def test_the_designers_page_of_the_octapod_shows_both_legs_preloading_the_hexapod(
+    chromium, tmp_path
+):
+    """The page ``stewart-apc design --out`` writes for a chosen design, opened with no
+    server: the octapod's two redundant legs in orange, apart, and legs 1-6 in the safe
+    zone's green under the preload qp chooses at home."""
+    from stewart_apc.cli.design import design_view
+
+    page = design_view(load_platform("octapod"), tmp_path / "view-m2.html")
+    legs = [f"leg{k}_{part}_0" for k in range(1, 9) for part in ("cylinder", "piston")]
+    chromium.open(page.as_uri(), [f"/meshcat/stewart/bodies/{name}" for name in legs])
+    assert set(legs) <= set(chromium.script(SCENE_NAMES, "bodies"))
+    png = chromium.canvas_png()
+    (tmp_path / "view-octapod.png").write_bytes(png)
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    # the redundant legs' orange (0.80, 0.35, 0.10), shaded; legs 1-6 in front of the
+    # cylinders' middles, so counted in a band of columns about each leg
+    orange = (r > 90) & (0.25 * r < g) & (g < 0.6 * r) & (b < 0.25 * r)
+    middles = [chromium.script(ON_CANVAS, f"leg{k}_cylinder_0") for k in (7, 8)]
+    assert abs(middles[0][0] - middles[1][0]) > 40  # two legs, apart on screen
+    for x, _ in middles:
+        assert orange[:, round(x) - 20 : round(x) + 20].sum() > 200, x
+    shot = zone_pixels(png)
+    assert shot["green"] > 500 and shot["red"] < 0.05 * shot["green"]

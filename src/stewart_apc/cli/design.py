@@ -50,8 +50,8 @@ def register(sub: Subparsers) -> None:
             "stewart-apc design --platform paper-inner --workspace designs/paper-workspace.toml "
             "--loads designs/paper-loads.toml --legs 1 --json",
             "stewart-apc design --platform paper-inner --workspace "
-            "designs/octapod-workspace.toml --loads designs/octapod-loads.toml --legs 1..3 "
-            "--out design-out",
+            "designs/optimisation-workspace.toml --loads designs/optimisation-loads.toml "
+            "--legs 1..3 --out design-out",
             "stewart-apc design --workspace designs/paper-workspace.toml --loads "
             "designs/paper-loads.toml --rank urdf/paper-inner.toml,urdf/paper-upper.toml",
             "stewart-apc design --workspace W.toml --loads L.toml --scheduler tcp://10.0.0.5:8786",
@@ -215,7 +215,7 @@ def _write(
         path = out / f"design-m{result.m}.toml"
         path.write_text(platform_toml(chosen.to_toml_dict()))
         written.append(path)
-        written.append(_view(chosen, out / f"view-m{result.m}.html"))
+        written.append(design_view(chosen, out / f"view-m{result.m}.html"))
     return written
 
 
@@ -232,14 +232,17 @@ def chosen_platform(problem: DesignProblem, result: DesignResult) -> Platform:
     )
 
 
-def _view(platform: Platform, path: Path) -> Path:
-    """A self-contained meshcat page of ``platform`` at home under its initial preload."""
+def design_view(platform: Platform, path: Path) -> Path:
+    """A self-contained meshcat page of ``platform`` at home under gravity, with the preload
+    the qp strategy (any number of redundant legs) chooses there, legs coloured by zone."""
+    from stewart_apc.dynamics import make_model
+    from stewart_apc.preload.problem import PreloadProblem
+    from stewart_apc.preload.registry import load_strategy
     from stewart_apc.viewer import ViewerServer, instant_frames, platform_scene, view_model
 
-    m = platform.n_redundant
-    frames = instant_frames(
-        platform, platform.home, np.full(m, platform.limits.initial), np.zeros(6)
-    )
+    affine = make_model("static", platform).affine(platform.home)
+    preload = load_strategy("qp").solve(PreloadProblem.from_affine(affine, platform.limits))
+    frames = instant_frames(platform, platform.home, preload.preload, np.zeros(6))
     scene = platform_scene(view_model(platform), frames, platform.name)
     with ViewerServer() as server:
         server.send_all(scene.commands)

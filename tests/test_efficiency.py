@@ -97,8 +97,9 @@ def test_cli_json_shape(capsys):
         == 0
     )
     data = json.loads(capsys.readouterr().out)
-    assert set(data) == {"platform", "axis", "unit", "points", "usable", "lowest_ratio"}
-    assert data["unit"] == "mm" and len(data["points"]) == 13
+    keys = {"platform", "axis", "unit", "redundant_leg", "points", "usable", "lowest_ratio"}
+    assert set(data) == keys
+    assert data["unit"] == "mm" and len(data["points"]) == 13 and data["redundant_leg"] == 7
     assert set(data["points"][0]) >= {"value", "ratios", "min_abs", "same_sign"}
     assert data["usable"][0] < 0 < data["usable"][1]
 

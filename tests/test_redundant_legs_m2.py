@@ -85,3 +85,16 @@ def test_the_runtime_refuses_a_rig_with_several_redundant_legs(tmp_path, capsys)
     assert main(["run", "--config", str(rig), "--check"]) == 2
     err = capsys.readouterr().err
     assert "the runtime models one redundant leg (m = 1); this platform has m = 2" in err
+
+
+def test_efficiency_names_the_redundant_leg_its_ratios_are_per_newton_of(capsys):
+    args = ["efficiency", "--platform", TWO_UPPER, "--axis", "tx", "--from", "-10", "--to", "10"]
+    assert main([*args, "--step", "10", "--json", "--leg", "8"]) == 0
+    eighth = json.loads(capsys.readouterr().out)
+    assert main([*args, "--step", "10", "--json"]) == 0
+    seventh = json.loads(capsys.readouterr().out)
+    assert (eighth["redundant_leg"], seventh["redundant_leg"]) == (8, 7)
+    # the mirrored pair: leg 8's ratios at +x are leg 7's at -x, legs mirrored too
+    assert eighth["points"][0]["ratios"] != seventh["points"][0]["ratios"]
+    assert main([*args, "--step", "10", "--leg", "9"]) == 2
+    assert "must name a redundant leg of" in capsys.readouterr().err

@@ -17,8 +17,6 @@ gives the preload of least maximum violation, :math:`\ell - t \le \sigma f_i \le
 from __future__ import annotations
 
 import math
-import os
-import sys
 import time
 from functools import partial
 
@@ -27,6 +25,7 @@ import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
+from stewart_apc.preload.highs import quiet_highs
 from stewart_apc.preload.least_violation import LinearProgram, least_violation
 from stewart_apc.preload.problem import PreloadProblem, PreloadSolution, Status, Strategy
 from stewart_apc.preload.safe_zone import redundant_hull, safe_zone_rows
@@ -45,7 +44,7 @@ class LpStrategy(Strategy):
         if objective not in OBJECTIVES:
             raise InputError("objective", objective, f"must be one of {', '.join(OBJECTIVES)}")
         self.objective = objective
-        self._highs = _quiet_highs()
+        self._highs = quiet_highs()
 
     def solve(self, problem: PreloadProblem) -> PreloadSolution:
         started = time.perf_counter()
@@ -122,19 +121,3 @@ class LpStrategy(Strategy):
         if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             return None
         return np.array(h.getSolution().col_value)
-
-
-def _quiet_highs() -> highspy.Highs:
-    """A silent solver. HiGHS prints a banner on file descriptor 1 from its constructor,
-    before any option can be set, which would corrupt machine-readable output."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            highs = highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-    highs.setOptionValue("output_flag", False)
-    return highs

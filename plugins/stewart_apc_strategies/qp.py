@@ -251,7 +251,7 @@ def _fill_safe_zone(
     h: FloatArray,
 ) -> None:
     """Eq. 18 under ``sigma`` into the first 12 columns of ``columns`` (``G.T``) and of ``h``:
-    the rows of :func:`~stewart_apc.preload.problem.safe_zone_rows`."""
+    the rows of :func:`~stewart_apc.preload.safe_zone.safe_zone_rows`."""
     for i in range(6):
         sa = sigma * a[i]
         h[i] = (sa - lo) / scale

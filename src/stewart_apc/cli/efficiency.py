@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Iterable
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from stewart_apc.cli import example_epilog
@@ -49,6 +49,13 @@ def register(sub: Subparsers) -> None:
     p.add_argument(
         "--table", action="store_true", help="Table 3: every axis over its full reachable range"
     )
+    p.add_argument(
+        "--leg",
+        type=int,
+        default=7,
+        help="the redundant leg whose preload the ratios are per newton of (7 .. 6 + m; "
+        "default 7); for m > 1, stewart-apc design measures the legs together",
+    )
     p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 9 for the sweep")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -58,10 +65,12 @@ def run(args: argparse.Namespace) -> int:
     platform = platform_from_args(args)
     if args.plot and not args.table:
         check_figure(args.plot)
+    leg = args.leg - 7
     if args.table:
-        sweeps = [full_range_sweep(platform, axis) for axis in AXES]
+        sweeps = [full_range_sweep(platform, axis, leg=leg) for axis in AXES]
         if args.json:
-            print_json({"platform": platform.name, "rows": [table_row(s) for s in sweeps]})
+            rows = [table_row(s) for s in sweeps]
+            print_json({"platform": platform.name, "redundant_leg": args.leg, "rows": rows})
         else:
             console().print(table3(platform.name, sweeps))
         return 0
@@ -73,9 +82,9 @@ def run(args: argparse.Namespace) -> int:
             "give --from, --to and --step together",
         )
     s = (
-        full_range_sweep(platform, args.axis)
+        full_range_sweep(platform, args.axis, leg=leg)
         if missing
-        else sweep(platform, args.axis, args.start, args.stop, args.step)
+        else sweep(platform, args.axis, args.start, args.stop, args.step, leg)
     )
     if args.plot:
         from stewart_apc.sim.plots import plot_efficiency
@@ -99,10 +108,10 @@ def table_row(s: EfficiencySweep) -> dict[str, Any]:
     }
 
 
-def table3(name: str, sweeps: Iterable[EfficiencySweep]) -> Table:
+def table3(name: str, sweeps: Sequence[EfficiencySweep]) -> Table:
     from rich.table import Table
 
-    t = Table(title=f"Table 3: preload distribution efficiency, {name}")
+    t = Table(title=f"Table 3: preload distribution efficiency, {name}{_per_leg(sweeps)}")
     for col in ("axis", "full range", "usable range", "lowest |ratio|"):
         t.add_column(col, justify="right")
     for s in sweeps:
@@ -121,7 +130,8 @@ def sweep_table(s: EfficiencySweep) -> Table:
 
     usable = s.usable
     t = Table(
-        title=f"{s.platform}: preload ratios along {s.axis} ({s.unit}); usable "
+        title=f"{s.platform}: preload ratios f_i / f_{s.redundant_leg} along {s.axis} "
+        f"({s.unit}); usable "
         f"{_span(usable, s.unit)}, lowest |ratio| "
         f"{'-' if s.lowest_ratio is None else f'{s.lowest_ratio:.3f}'}"
     )
@@ -133,6 +143,11 @@ def sweep_table(s: EfficiencySweep) -> Table:
         mark = "yes" if ok else ("no" if reach else "out")
         t.add_row(f"{v:g}", *("-" if math.isnan(r) else f"{r:+.3f}" for r in row), mark)
     return t
+
+
+def _per_leg(sweeps: Sequence[EfficiencySweep]) -> str:
+    legs = {s.redundant_leg for s in sweeps}
+    return "" if legs == {7} else f" (per newton on leg {', '.join(map(str, sorted(legs)))})"
 
 
 def _span(span: tuple[float, float] | None, unit: str) -> str:

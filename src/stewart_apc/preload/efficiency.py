@@ -31,13 +31,15 @@ SINGULAR_CONDITION = 1e12
 @dataclass(frozen=True)
 class EfficiencySweep:
     """Preload ratios along one axis. ``values`` in edge units (mm or deg); ``ratios``
-    ``(N, 6)``, NaN at singular poses; ``reachable`` per point (inside the workspace)."""
+    ``(N, 6)``, NaN at singular poses, per newton of the preload of redundant leg
+    ``redundant_leg`` (7 .. 6 + m); ``reachable`` per point (inside the workspace)."""
 
     platform: str
     axis: str
     values: FloatArray
     ratios: FloatArray
     reachable: BoolArray
+    redundant_leg: int = 7
 
     @property
     def unit(self) -> str:
@@ -82,6 +84,7 @@ class EfficiencySweep:
             "platform": self.platform,
             "axis": self.axis,
             "unit": self.unit,
+            "redundant_leg": self.redundant_leg,
             "points": [
                 {
                     "value": float(v),
@@ -159,7 +162,17 @@ def sweep(
     return _sweep_at(platform, axis, values, leg)
 
 
+def _check_leg(platform: Platform, leg: int) -> None:
+    if not 0 <= leg < platform.n_redundant:
+        raise InputError(
+            "leg",
+            leg + 7,
+            f"must name a redundant leg of {platform.name}: 7 to {6 + platform.n_redundant}",
+        )
+
+
 def _sweep_at(platform: Platform, axis: str, values: FloatArray, leg: int) -> EfficiencySweep:
+    _check_leg(platform, leg)
     poses = axis_poses(platform, axis, values)
     n = len(values)
     with np.errstate(divide="ignore", invalid="ignore"):  # zero-length legs, checked below
@@ -178,7 +191,12 @@ def _sweep_at(platform: Platform, axis: str, values: FloatArray, leg: int) -> Ef
     if solvable.any():
         ratios[solvable] = preload_ratios(platform, poses[solvable])[:, :, leg]
     return EfficiencySweep(
-        platform=platform.name, axis=axis, values=values, ratios=ratios, reachable=reachable
+        platform=platform.name,
+        axis=axis,
+        values=values,
+        ratios=ratios,
+        reachable=reachable,
+        redundant_leg=7 + leg,
     )
 
 
@@ -212,10 +230,13 @@ def axis_span(platform: Platform, axis: str) -> tuple[float, float]:
     return lo / MM, hi / MM
 
 
-def full_range_sweep(platform: Platform, axis: str, step: float | None = None) -> EfficiencySweep:
-    """A sweep over the whole reachable range of ``axis`` around home (stroke, joint-angle
-    and conditioning limits), at ``step`` (default 1 mm or 0.25 deg, coarser when the span
-    would need more than :data:`MAX_POINTS` points).
+def full_range_sweep(
+    platform: Platform, axis: str, step: float | None = None, leg: int = 0
+) -> EfficiencySweep:
+    """A sweep for redundant leg ``leg`` (0 .. m - 1) over the whole reachable range of
+    ``axis`` around home (stroke, joint-angle and conditioning limits), at ``step``
+    (default 1 mm or 0.25 deg, coarser when the span would need more than
+    :data:`MAX_POINTS` points).
 
     :implements: Table 3
     """
@@ -228,7 +249,7 @@ def full_range_sweep(platform: Platform, axis: str, step: float | None = None) -
         first, last = math.ceil(lo / step), math.floor(hi / step)
     # whole multiples of the step, so that home (0) is one of them
     values = np.round(step * np.arange(min(first, 0), max(last, 0) + 1), 9)
-    wide = _sweep_at(platform, axis, values, 0)
+    wide = _sweep_at(platform, axis, values, leg)
     span = wide.reachable_range
     if span is None:
         raise InputError("platform", platform.name, "its home pose is outside its workspace")

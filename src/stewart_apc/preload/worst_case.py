@@ -33,8 +33,6 @@ For one redundant leg the measure of Table 3 is the worst **preload ratio**
 
 from __future__ import annotations
 
-import os
-import sys
 from typing import NamedTuple
 
 import highspy
@@ -42,6 +40,7 @@ import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.model.description import ActuatorLimits
+from stewart_apc.preload.highs import quiet_highs
 from stewart_apc.preload.safe_zone import batched_safe_zone_rows, redundant_ranges
 
 PATTERNS = (1.0, -1.0)
@@ -131,7 +130,7 @@ def _solve_blocks(
     """``min sum_k cost . z_k`` s.t. ``rows[k] z_k <= rhs[k]``, ``lower <= z_k <= upper``
     for the N independent blocks ``z_k``; ``(N, n)`` or None when infeasible."""
     n_blocks, n_rows, n = rows.shape
-    highs = _quiet_highs()
+    highs = quiet_highs()
     inf = highs.inf
     highs.addCols(
         n_blocks * n,
@@ -159,19 +158,3 @@ def _solve_blocks(
     if highs.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None
     return np.array(highs.getSolution().col_value).reshape(n_blocks, n)
-
-
-def _quiet_highs() -> highspy.Highs:
-    """A silent solver: HiGHS prints a banner on file descriptor 1 from its constructor,
-    before any option can be set, which would corrupt machine-readable output."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            highs = highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-    highs.setOptionValue("output_flag", False)
-    return highs

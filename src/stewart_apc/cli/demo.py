@@ -12,13 +12,13 @@ from stewart_apc.cli.common import console as make_console
 from stewart_apc.cli.efficiency import table3
 from stewart_apc.cli.simulate import summary_table, table7, table7_rows
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import Platform
-from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES
 from stewart_apc.preload.efficiency import AXES, full_range_sweep
 
 if TYPE_CHECKING:  # rich is imported when the demo prints
     from rich.console import Console
+
+    from stewart_apc.model.description import Platform
 
 
 def register(sub: Subparsers) -> None:
@@ -42,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise InputError("--out", args.out, f"cannot be a folder: {error.strerror}") from None
+    from stewart_apc.model.platform_files import load_platform
+
     platforms = [load_platform(name) for name in ("paper-upper", "paper-inner")]
     efficiency(console, platforms, out)
     optimisation(console, platforms[0], out)

@@ -15,20 +15,19 @@ import re
 import shlex
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.cli import example_epilog
 from stewart_apc.cli.common import Subparsers, console, parse_vector, print_json
-from stewart_apc.config import reference_tables
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import Platform, PlatformFile, platform_from_dict, platform_toml
-from stewart_apc.model.kinematics import leg_geometry, workspace_violations
-from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.pose import MM
 from stewart_apc.model.presets import available_presets
+
+if TYPE_CHECKING:  # the description layer (pydantic) loads when a command runs
+    from stewart_apc.model.description import Platform
 
 DOCS_DIR = Path(__file__).resolve().parents[3] / "docs"
 DOCS = ("platform-toml.md", "rig-toml.md")
@@ -218,6 +217,10 @@ def run_new(args: argparse.Namespace) -> int:
 
 def new_platform_toml(args: argparse.Namespace) -> str:
     """The TOML text ``platform new`` writes; :class:`InputError` names the bad option."""
+    from stewart_apc.model.description import platform_from_dict, platform_toml
+    from stewart_apc.model.kinematics import leg_geometry, workspace_violations
+    from stewart_apc.model.platform_files import load_platform
+
     base = _joints(_radii(args.base_radius, "--base-radius"), args.base_angles, "--base-angles")
     top = _joints(
         _radii(args.platform_radius, "--platform-radius"), args.platform_angles, "--platform-angles"
@@ -313,6 +316,8 @@ def _stroke(
 
 
 def run_check(args: argparse.Namespace) -> int:
+    from stewart_apc.model.platform_files import load_platform
+
     report = platform_report(load_platform(args.platform))
     if args.json:
         print_json(report)
@@ -324,6 +329,7 @@ def run_check(args: argparse.Namespace) -> int:
 def platform_report(platform: Platform) -> dict[str, Any]:
     """Whether ``platform`` is usable: its home pose, its preload at home and its reach
     along each axis, in edge units, with the problems found."""
+    from stewart_apc.model.kinematics import leg_geometry, workspace_violations
     from stewart_apc.preload.efficiency import AXES, preload_ratios
 
     home = leg_geometry(platform, platform.home)
@@ -392,6 +398,7 @@ def platform_report(platform: Platform) -> dict[str, Any]:
 
 
 def _axis_summary(platform: Platform, axis: str) -> dict[str, Any]:
+    from stewart_apc.model.kinematics import leg_geometry, workspace_violations
     from stewart_apc.preload.efficiency import axis_poses, full_range_sweep
 
     unit = "mm" if axis.startswith("t") else "deg"
@@ -493,11 +500,15 @@ def _span(span: list[float] | None, unit: str) -> str:
 
 
 def run_keys(args: argparse.Namespace) -> int:
+    from stewart_apc.config import reference_tables
+
     if args.rig:
         from stewart_apc.runtime.rig import RigFile
 
         sys.stdout.write(reference_tables(RigFile))
     else:
+        from stewart_apc.model.description import PlatformFile
+
         sys.stdout.write(reference_tables(PlatformFile))
     return 0
 

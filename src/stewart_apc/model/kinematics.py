@@ -9,12 +9,12 @@ function takes a leading batch axis ``N`` (a single pose is a batch of one) and 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import ConvergenceError, InputError, WorkspaceError
-from stewart_apc.model.description import Platform
 from stewart_apc.model.pose import (
     cross,
     dot,
@@ -22,6 +22,9 @@ from stewart_apc.model.pose import (
     pose_to_edge,
     rotation_matrix,
 )
+
+if TYPE_CHECKING:  # the description layer (pydantic) loads with a platform, not here
+    from stewart_apc.model.description import Platform
 
 
 @dataclass(frozen=True)

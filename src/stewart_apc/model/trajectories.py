@@ -9,13 +9,16 @@ acceleration are exact, and vectorised over time.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import Platform
 from stewart_apc.model.pose import DEG, MM, cross, rotation_angles, rotation_matrix
+
+if TYPE_CHECKING:  # the description layer (pydantic) loads with a platform, not here
+    from stewart_apc.model.description import Platform
 
 AXIS_OF = {"x": 0, "y": 1, "z": 2}
 KINDS = {"shear": 0, "compression": 0, "bending": 3, "torsion": 3}

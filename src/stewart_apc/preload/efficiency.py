@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from stewart_apc.arrays import BoolArray, FloatArray
 from stewart_apc.errors import InputError
-from stewart_apc.model.description import Platform
 from stewart_apc.model.kinematics import leg_geometry, workspace_violations
 from stewart_apc.model.pose import DEG, MM, rotation_matrix
+
+if TYPE_CHECKING:  # the description layer (pydantic) loads with a platform, not here
+    from stewart_apc.model.description import Platform
 
 AXES = ("tx", "ty", "tz", "rx", "ry", "rz")
 LOW_EFFICIENCY = 0.05

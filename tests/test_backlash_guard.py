@@ -80,3 +80,26 @@ def test_noise_of_any_level_below_the_floor_never_trips(sigma, seed):
     guard = BacklashGuard(SETTINGS)
     feed(guard, [SAFE] * 1000, [-150.0] * 1000, errors)
     assert guard.stats.oscillation_detections == 0
+
+
+def test_an_error_growing_without_oscillating_is_not_an_oscillation():
+    # The leg lagging a steepening preload ramp: the error grows geometrically for three
+    # seconds, one sign, with the load cell's noise on it, then holds.
+    t = np.arange(1500) / 100.0
+    rng = np.random.default_rng(3)
+    lag = -5.0 * np.exp(1.5 * np.minimum(t, 3.0)) + rng.normal(0.0, 6.0, t.size)
+    guard = BacklashGuard(SETTINGS)
+    feed(guard, [SAFE] * t.size, [-150.0] * t.size, lag)
+    assert guard.stats.oscillation_detections == 0
+
+
+
+@pytest.mark.parametrize("frequency", [4.0, 10.3])
+def test_an_oscillation_growing_about_a_tracking_offset_is_detected(frequency):
+    t = np.arange(2000) / 100.0
+    growing = -300.0 - 2.0 * t + 5.0 * np.exp(1.5 * t) * np.sin(2 * np.pi * frequency * t)
+    guard = BacklashGuard(SETTINGS)
+    with pytest.raises(BacklashFault, match="envelope grows") as caught:
+        feed(guard, [SAFE] * t.size, [-150.0] * t.size, growing)
+    # caught while the oscillation is still small against the 300 N offset it rides on
+    assert 5.0 * np.exp(1.5 * t[caught.value.tick]) < 300.0

@@ -13,7 +13,11 @@ changes. It raises a :class:`BacklashFault`, naming the leg, the value and the t
 - a growing oscillation of the preload error ``f_7d - f_7m``: its peak over consecutive
   windows of ``window`` ticks grows by ``growth`` or more ``windows`` times in a row while
   above ``floor`` newtons (an envelope detector: noise holds its envelope, an unstable
-  loop's grows geometrically).
+  loop's grows geometrically). An error that grows without oscillating, as when the leg
+  lags a steepening preload ramp, is not one: the raw peaks count only when the error
+  crossed zero at least twice over those windows, and the peaks of the error about each
+  window's straight-line fit (which a ramp leaves at the noise) count on their own, so an
+  oscillation growing about a tracking offset is caught too.
 """
 
 from __future__ import annotations
@@ -85,7 +89,14 @@ class BacklashGuard:
         self._below_run = self._range_run = 0
         self._sign = 0.0
         self._peak = 0.0
-        self._peaks: list[float] = []
+        self._peaks: list[float] = []  # raw |error| peak of each window
+        self._detrended: list[float] = []  # peak about each window's line fit
+        self._crossings: list[float] = []  # zero crossings of the error in each window
+        self._samples = np.zeros(settings.window)
+        self._ramp = np.arange(settings.window) - (settings.window - 1) / 2.0
+        self._ramp_norm = float(self._ramp @ self._ramp)
+        self._crossed = 0
+        self._error_sign = 0.0
         self._count = 0
 
     def check(
@@ -122,7 +133,7 @@ class BacklashGuard:
         self._sign = preload_sign or self._sign
         lo, hi = s.allowed
         self._range_run = self._range_run + 1 if not lo <= preload <= hi else 0
-        self._track_envelope(abs(error))
+        self._track_envelope(error)
         if self._below_run > s.below_ticks:
             raise BacklashFault(
                 "leg_below_threshold",
@@ -139,7 +150,7 @@ class BacklashGuard:
             )
         if self._growing():
             self._detections += 1
-            peaks = ", ".join(f"{p:.0f}" for p in self._peaks[-s.windows - 1 :])
+            peaks = ", ".join(f"{p:.0f}" for p in self._peaks)
             raise BacklashFault(
                 "growing_oscillation",
                 tick,
@@ -147,19 +158,35 @@ class BacklashGuard:
                 f"{s.window} ticks (tick {tick})",
             )
 
-    def _track_envelope(self, magnitude: float) -> None:
-        self._peak = max(self._peak, magnitude)
+    def _track_envelope(self, error: float) -> None:
+        s = self.settings
+        self._peak = max(self._peak, abs(error))
+        error_sign = math.copysign(1.0, error) if error != 0 else 0.0
+        if error_sign and self._error_sign and error_sign != self._error_sign:
+            self._crossed += 1
+        self._error_sign = error_sign or self._error_sign
+        self._samples[self._count] = error
         self._count += 1
-        if self._count == self.settings.window:
+        if self._count == s.window:
+            samples = self._samples
+            slope = float(self._ramp @ samples) / self._ramp_norm
+            residual = samples - samples.mean() - slope * self._ramp
             self._peaks.append(self._peak)
-            del self._peaks[: -self.settings.windows - 1]
-            self._peak, self._count = 0.0, 0
+            self._detrended.append(float(np.abs(residual).max()))
+            self._crossings.append(self._crossed)
+            for history in (self._peaks, self._detrended, self._crossings):
+                del history[: -s.windows - 1]
+            self._peak, self._count, self._crossed = 0.0, 0, 0
 
     def _growing(self) -> bool:
         s = self.settings
-        peaks = self._peaks
-        if len(peaks) <= s.windows or self._count != 0:
+        if len(self._peaks) <= s.windows or self._count != 0:
             return False
+        oscillating = sum(self._crossings[1:]) >= 2
+        return (oscillating and self._grows(self._peaks)) or self._grows(self._detrended)
+
+    def _grows(self, peaks: list[float]) -> bool:
+        s = self.settings
         return peaks[-1] > s.floor and all(
             later >= s.growth * earlier for earlier, later in itertools.pairwise(peaks)
         )

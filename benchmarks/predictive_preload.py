@@ -13,6 +13,15 @@ Per run: ticks with some tracked leg force below ``f_bt`` (or past ``f_max``, or
 wrong sign), sign changes of any leg's tracked force, mean and peak ``|f_7d|`` and the
 median solve time.
 
+``--experiment`` runs the experiment simulation instead (Section 5: the Section 5 load
+cases, ballscrew legs with backlash, the noisy load cell, Table 6's redundant leg, limits
+``f_bt = 80 N``, ``f_sm = 20 N``, default settings): ``predictive`` at ``f_sm = 5 N`` (the
+experiment's limits with the margin cut, through :class:`AtMargin`) with Table 6's loop
+model, against ``interval`` and ``incremental`` at the experiment's 20 N, at the paper's
+speed and 10x. Per run: ticks with some leg's force (the nut's contact force, 1 kHz) below
+``f_bt``, the legs' sign changes, mean and peak ``|f_7d|``, the median solve time, and the
+RMS pose errors of Table 7.
+
 ``--backends`` measures the QP backends instead: the programs ``predictive`` solves over one
 run (x-shear on the upper preset at 10x speed, 300 ticks, 5 N margin) are recorded and each
 backend solves the same sequence through qpsolvers, warm started from its answer to the
@@ -20,6 +29,7 @@ previous program where it takes a warm start (OSQP: primal; ProxQP: primal and d
 against Clarabel's answers.
 
     python benchmarks/predictive_preload.py [--json] [--cases shear-x,...] [--solver piqp]
+    python benchmarks/predictive_preload.py --experiment [--json] [--cases ...] [--speeds 1,10]
     python benchmarks/predictive_preload.py --backends [--json]
 """
 
@@ -41,9 +51,13 @@ from stewart_apc.control.force_control import closed_loop_matrices
 from stewart_apc.control.redundant_leg import leg_parameters
 from stewart_apc.model.description import Platform
 from stewart_apc.model.platform_files import load_platform
-from stewart_apc.model.trajectories import OPTIMISATION_CASES, LoadCase
-from stewart_apc.preload.problem import Strategy
+from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES, LoadCase
+from stewart_apc.preload.problem import PreloadProblem, PreloadSolution, Strategy
 from stewart_apc.preload.registry import load_strategy
+from stewart_apc.sim.experiment import experiment_loop, simulate_experiment
+from stewart_apc.sim.experiment_limits import redundant_params
+from stewart_apc.sim.experiment_run import ExperimentRun
+from stewart_apc.sim.experiment_settings import ExperimentSettings
 from stewart_apc.sim.force_tracking import simulate_force_tracking
 
 THRESHOLD = 80.0
@@ -91,14 +105,98 @@ def contenders(platform: Platform, solver: str) -> list[tuple[str, float, Strate
     ]
 
 
-def run(cases: list[str], solver: str) -> list[dict[str, Any]]:
+class AtMargin(Strategy):
+    """``strategy`` solving every problem with the safety margin ``margin`` (N) in place of
+    the problem's: the experiment simulation poses Table 6's 20 N."""
+
+    name = "at-margin"
+    summary = "a strategy at another safety margin"
+
+    def __init__(self, strategy: Strategy, margin: float):
+        self.strategy, self.margin = strategy, margin
+
+    def preview_length(self) -> int:
+        return self.strategy.preview_length()
+
+    def solve(self, problem: PreloadProblem) -> PreloadSolution:
+        limits = dataclasses.replace(problem.limits, margin=self.margin)
+        return self.strategy.solve(dataclasses.replace(problem, limits=limits))
+
+
+def experiment_contenders(platform: Platform, solver: str) -> list[tuple[str, float, Strategy]]:
+    """``(strategy, margin, instance)`` for the experiment: predictive at 5 N with the
+    experiment's loop model (its horizon three times the loop's ``1 / K_i``), the myopic
+    ones at its 20 N; for reference predictive at 20 N and interval at 5 N."""
+    tau = 1.0 / redundant_params(platform).force_gain
+    predictive = load_strategy(
+        "predictive", loop=experiment_loop(platform), time_constant=tau, solver=solver
+    )
+    return [
+        ("predictive", 5.0, AtMargin(predictive, 5.0)),
+        ("interval", 20.0, load_strategy("interval")),
+        ("incremental", 20.0, load_strategy("incremental")),
+        ("predictive", 20.0, predictive),
+        ("interval", 5.0, AtMargin(load_strategy("interval"), 5.0)),
+    ]
+
+
+def experiment_figures(run: ExperimentRun, per_tick: int) -> dict[str, Any]:
+    """One experiment run over its protocol, counted on the legs' contact forces."""
+    forces = run.leg_forces
+    sign = 1.0 if forces[0].sum() >= 0 else -1.0
+    signed = (sign * forces).reshape(-1, per_tick, 6)
+    preload = np.abs(run.preload_desired)
+    return {
+        "ticks": len(signed),
+        "ticks_below_fbt": int(np.any(signed < run.threshold, axis=(1, 2)).sum()),
+        "sign_changes": int(run.sign_changes.sum()),
+        "min_leg_N": round(float(signed.min()), 2),
+        "mean_preload_N": round(float(preload.mean()), 1),
+        "peak_preload_N": round(float(preload.max()), 1),
+        "rms_um": [round(float(v), 2) for v in run.rms_um],
+        "rms_arcsec": [round(float(v), 2) for v in run.rms_arcsec],
+    }
+
+
+def run_experiment(
+    presets: list[str], cases: list[str], speeds: list[float], solver: str
+) -> list[dict[str, Any]]:
+    settings = ExperimentSettings()
+    per_tick = round(settings.tick / 1e-3)
     rows = []
-    for preset in PRESETS:
+    for preset in presets:
+        platform = load_platform(preset)
+        for name, margin, strategy in experiment_contenders(platform, solver):
+            for speed in speeds:
+                for case in cases:
+                    load = EXPERIMENT_CASES[case].scaled(1.0 / speed)
+                    started = time.perf_counter()
+                    run = simulate_experiment(platform, load, "apc", settings, strategy)
+                    wall = time.perf_counter() - started
+                    rows.append(
+                        {
+                            "preset": preset,
+                            "speed": speed,
+                            "case": case,
+                            "strategy": name,
+                            "margin_N": margin,
+                            **experiment_figures(run, per_tick),
+                            "wall_s": round(wall, 1),
+                        }
+                    )
+    return rows
+
+
+def run(
+    presets: list[str], cases: list[str], speeds: list[float], solver: str
+) -> list[dict[str, Any]]:
+    rows = []
+    for preset in presets:
         base = load_platform(preset)
         for name, margin, strategy in contenders(base, solver):
             limits = dataclasses.replace(base.limits, margin=margin, threshold=THRESHOLD)
             platform = dataclasses.replace(base, limits=limits)
-            for speed in SPEEDS:
+            for speed in speeds:
                 for case in cases:
                     load = OPTIMISATION_CASES[case].scaled(1.0 / speed)
                     figures = tracked_figures(platform, load, strategy)
@@ -188,23 +286,35 @@ def backends() -> dict[str, dict[str, Any]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
-    parser.add_argument("--cases", default=",".join(OPTIMISATION_CASES))
+    parser.add_argument("--cases", default=None, help="comma-separated load cases (all)")
     parser.add_argument("--solver", default="piqp", help="qpsolvers backend of predictive")
     parser.add_argument("--backends", action="store_true", help="measure the QP backends")
+    parser.add_argument("--experiment", action="store_true", help="the experiment simulation")
+    parser.add_argument("--speeds", default=",".join(f"{s:g}" for s in SPEEDS))
+    parser.add_argument("--presets", default=",".join(PRESETS))
     args = parser.parse_args()
     if args.backends:
         print(json.dumps(backends(), indent=None if args.json else 2))
         return
-    rows = run(args.cases.split(","), args.solver)
+    speeds = [float(s) for s in args.speeds.split(",")]
+    presets = args.presets.split(",")
+    if args.experiment:
+        cases = list(EXPERIMENT_CASES) if args.cases is None else args.cases.split(",")
+        rows = run_experiment(presets, cases, speeds, args.solver)
+    else:
+        cases = list(OPTIMISATION_CASES) if args.cases is None else args.cases.split(",")
+        rows = run(presets, cases, speeds, args.solver)
     if args.json:
         print(json.dumps(rows))
         return
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title=f"tracked leg forces, f_bt = {THRESHOLD:g} N")
+    what = "legs' contact forces" if args.experiment else "tracked leg forces"
+    table = Table(title=f"{what}, f_bt = {THRESHOLD:g} N")
     columns = ("preset", "speed", "case", "strategy", "margin_N", "ticks_below_fbt")
-    columns += ("sign_changes", "mean_preload_N", "peak_preload_N", "solve_us_median")
+    columns += ("sign_changes", "mean_preload_N", "peak_preload_N", "solve_us_median", "wall_s")
+    columns = tuple(c for c in columns if c in rows[0])
     for col in columns:
         table.add_column(col, justify="right")
     for row in rows:

@@ -4,6 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from stewart_apc_strategies.predictive import PredictiveStrategy
 
 from stewart_apc.control.force_control import closed_loop_matrices
 from stewart_apc.control.forecast import WrenchForecast
@@ -11,12 +12,22 @@ from stewart_apc.control.redundant_leg import leg_parameters
 from stewart_apc.dynamics.static import StaticModel
 from stewart_apc.errors import InputError
 from stewart_apc.model.platform_files import load_platform
-from stewart_apc.model.trajectories import OPTIMISATION_CASES
+from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES
 from stewart_apc.preload.problem import PreloadPreview, PreloadProblem, Status
 from stewart_apc.preload.registry import load_strategy
-from stewart_apc.sim.force_tracking import simulate_force_tracking
+from stewart_apc.sim.experiment import experiment_loop, simulate_experiment
+from stewart_apc.sim.experiment_limits import redundant_params
+from stewart_apc.sim.experiment_settings import ExperimentSettings
+from stewart_apc.sim.force_tracking import (
+    motion_preload,
+    redundant_leg_motion,
+    simulate_force_tracking,
+    tracked_preload,
+)
+from stewart_apc.sim.optimisation import run_times, simulate_optimisation
 
 UPPER = load_platform("paper-upper")
+INNER = load_platform("paper-inner")
 MODEL = StaticModel(UPPER)
 
 
@@ -133,3 +144,94 @@ def test_the_rig_forecasts_the_wrench_from_the_last_cycle_shifted_to_the_measure
     with pytest.raises(InputError) as err:
         WrenchForecast(0, period, end)
     assert err.value.field == "length"
+
+
+def test_preview_motion_of_the_wrong_length_names_the_field():
+    with pytest.raises(InputError) as err:
+        PreloadPreview(np.zeros((3, 6)), np.zeros((3, 6, 1)), np.zeros((3, 1)))
+    assert err.value.field == "preview.motion"
+
+
+def test_the_legs_motion_adds_to_the_loops_response_to_its_commands():
+    # The premise of PreloadPreview.motion: the tracked preload is the loop model's response
+    # to the commands plus the motion's response with the command held.
+    platform = load_platform("paper-inner")
+    case = OPTIMISATION_CASES["bending-x"].scaled(0.1)
+    params = leg_parameters(platform)
+    t = run_times(case)
+    _, x_s, v_s, a_s = redundant_leg_motion(platform, case, t)
+    commands = 300.0 + 200.0 * np.sin(2.0 * np.pi * t)
+    reached = tracked_preload(params, t, commands, x_s, v_s, a_s)
+    motion = motion_preload(params, t, x_s, v_s, a_s, 100.0)[:, 0]
+    A, b, c = closed_loop_matrices(params, 0.01, 10)
+    state = np.linalg.solve(np.eye(len(b)) - A, b) * commands[0]
+    model = np.empty_like(commands)
+    for k, command in enumerate(commands):
+        state = A @ state + b * command
+        model[k] = c @ state
+    assert np.abs(motion).max() > 5.0
+    np.testing.assert_allclose(reached, model + motion, atol=1e-6)
+
+
+def test_the_motion_preview_keeps_tracked_legs_above_fbt_in_bending_at_10x():
+    # Inner-space bending at 10x speed: planned without the legs' motion, the leg reaches
+    # less than the plan counts on and some legs dip below f_bt; with it, none does.
+    limits = dataclasses.replace(INNER.limits, margin=5.0, threshold=80.0)
+    platform = dataclasses.replace(INNER, limits=limits)
+    case = OPTIMISATION_CASES["bending-x"].scaled(0.1)
+    loop = closed_loop_matrices(leg_parameters(platform), 0.01, 10)
+
+    def ticks_below(run):
+        signed = np.sign(run.leg_forces[0].sum()) * run.leg_forces
+        return int(np.sum(np.any(signed < limits.threshold, axis=1)))
+
+    with_motion = simulate_force_tracking(platform, case, load_strategy("predictive", loop=loop))
+    strategy = load_strategy("predictive", loop=loop)
+    without = simulate_optimisation(platform, case, strategy)
+    left_out = simulate_force_tracking(platform, case, strategy, optimisation=without)
+    assert ticks_below(with_motion) == 0
+    assert ticks_below(left_out) > 0
+
+
+class _Recording(PredictiveStrategy):
+    """Predictive, keeping each tick's command and the motion previewed for it."""
+
+    def __init__(self, **options):
+        super().__init__(**options)
+        self.commands, self.motion = [], []
+
+    def solve(self, problem):
+        solution = super().solve(problem)
+        self.commands.append(float(solution.preload[0]))
+        preview = problem.preview
+        self.motion.append(np.nan if preview is None else float(preview.motion[0, 0]))
+        return solution
+
+
+def test_in_the_experiment_predictive_keeps_every_leg_above_fbt_where_interval_does_not():
+    # x-shear of Section 5 at 10x speed, at the experiment's own limits (f_bt 80 N, f_sm
+    # 20 N): ballscrew legs with backlash, the noisy load cell, Table 6's leg. The preview
+    # forecasts the specimen's wrench along the prescribed path and the leg's motion.
+    case = EXPERIMENT_CASES["shear-x"].scaled(0.1)
+    loop = experiment_loop(UPPER)
+    tau = 1.0 / redundant_params(UPPER).force_gain
+    strategy = _Recording(loop=loop, time_constant=tau)
+    run = simulate_experiment(UPPER, case, "apc", ExperimentSettings(), strategy)
+    assert run.min_abs_leg_force >= run.threshold
+    assert run.sign_changes.sum() == 0
+    myopic = simulate_experiment(
+        UPPER, case, "apc", ExperimentSettings(), load_strategy("interval")
+    )
+    assert myopic.min_abs_leg_force < myopic.threshold
+    # The loop model and the motion preview predict the preload the leg reaches to a few
+    # newtons; the leg starts at rest at the first command, solved before the ticks.
+    A, b, c = loop
+    state = np.linalg.solve(np.eye(len(b)) - A, b) * strategy.commands[0]
+    commands = np.array(strategy.commands[1:])
+    predicted = np.empty_like(commands)
+    for k, command in enumerate(commands):
+        state = A @ state + b * command
+        predicted[k] = c @ state
+    kept = len(run.preload)
+    predicted = predicted[-kept:] + np.array(strategy.motion[1:])[-kept:]
+    assert np.abs(run.preload - predicted).max() < 5.0

@@ -10,7 +10,11 @@ commanded preloads :math:`u_0 \dots u_{N-1}` so that the preloads the leg will a
 .. math:: s_{j+1} = A_\ell s_j + b_\ell u_j, \qquad y_j = c_\ell s_{j+1}
           \quad\Longrightarrow\quad y = \Phi s_0 + \Gamma u,
 
-keep the legs in the safe zone (Eq. 18) at every tick of the horizon. The model is a
+keep the legs in the safe zone (Eq. 18) at every tick of the horizon. When the preview
+forecasts what the platform's motion of the leg adds to the preload it reaches (its
+``motion``: the length change drives the spring and damper of Eq. 21, which the loop only
+corrects after the fact), that adds to :math:`y`: the loop is linear, so the two responses
+superpose. The model is a
 first-order lag :math:`y_{j+1} = \alpha y_j + (1 - \alpha) u_j`,
 :math:`\alpha = e^{-T/\tau}`, or any discrete loop model with unit DC gain, such as the
 linearised loop of :func:`~stewart_apc.control.force_control.closed_loop_matrices`. Its state
@@ -174,6 +178,9 @@ class PredictiveStrategy(Strategy):
         else:
             G = layout.G
             free = (self._Phi[:n] @ state.T) / scale
+        if preview.motion is not None:
+            # What the platform's motion of the leg adds, whatever the commands.
+            free = free + preview.motion[:n] / scale
         F = free.ravel()
         # Forces f = f0 + M v over the horizon: (n * 6,) and (n * 6, blocks * m).
         M = np.einsum("jil,jlc->jic", B, G.reshape(n, m, -1)).reshape(6 * n, -1)

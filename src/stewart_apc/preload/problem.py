@@ -67,10 +67,19 @@ class Status(enum.Enum):
 class PreloadPreview:
     """The forecast ``f = a_j + B_j f_r`` of the ticks after the current one, nearest first:
     ``a`` (H, 6) and ``B`` (H, 6, m), from the prescribed trajectory and the environment
-    model (or the last cycle of a repeated test)."""
+    model (or the last cycle of a repeated test).
+
+    ``motion`` (H + 1, m), optional: what the platform's motion of each redundant leg adds
+    to the preload the leg reaches by the end of the current tick and of each previewed
+    one (N). The leg's length change :math:`x_s` and its rate drive the spring and damper
+    of Eq. 21 whatever the command, and its force loop (Eq. 22) only corrects them after
+    the fact; the loop being linear, the part they cause is the loop run on the
+    prescribed motion with the command held, minus the held command, and it adds to the
+    response to the commands. ``None``: the motion left out (the legs taken at rest)."""
 
     a: FloatArray
     B: FloatArray
+    motion: FloatArray | None = None
 
     def __post_init__(self) -> None:
         a = _finite_array(self.a, "preview.a")
@@ -83,6 +92,14 @@ class PreloadPreview:
             )
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "B", B)
+        if self.motion is not None:
+            motion = _finite_array(self.motion, "preview.motion")
+            expected = (a.shape[0] + 1, B.shape[2])
+            if motion.shape != expected:
+                raise InputError(
+                    "preview.motion", f"shape {motion.shape}", f"expected shape {expected}"
+                )
+            object.__setattr__(self, "motion", motion)
 
     def __len__(self) -> int:
         return int(self.a.shape[0])

@@ -15,7 +15,9 @@ One run, step by step (:func:`simulate_experiment`):
    (:mod:`stewart_apc.sim.experiment_limits`);
 2. the desired states on the 1 kHz grid of the kinematics loop (:func:`_desired_path`);
 3. under ``apc``, the controller's side (:class:`_ActivePreload`): the model's
-   :math:`(a, B)` along the path, the first preload, the redundant leg's loop;
+   :math:`(a, B)` along the path, the first preload, the redundant leg's loop, and for a
+   strategy that plans ahead the preview of the ticks to come (with its loop model,
+   :func:`experiment_loop`);
 4. the rest state at home (:mod:`stewart_apc.sim.rest_state`) and the checks that refuse a
    plant step or servo gains (:mod:`stewart_apc.sim.stability`);
 5. the ticks (:func:`_run_ticks`): the kernel re-anchored at each tick's actual pose
@@ -52,7 +54,7 @@ from scipy.spatial.transform import Rotation
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.control.control_tick import solve_preload
-from stewart_apc.control.force_control import RedundantLegLoop
+from stewart_apc.control.force_control import RedundantLegLoop, closed_loop_matrices
 from stewart_apc.control.redundant_leg import RedundantLegParams
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
@@ -60,7 +62,7 @@ from stewart_apc.model.description import ActuatorLimits, Platform
 from stewart_apc.model.environment import StiffEnvironment
 from stewart_apc.model.kinematics import LegGeometry, leg_geometry, leg_motion
 from stewart_apc.model.trajectories import LoadCase, platform_trajectory
-from stewart_apc.preload.problem import PreloadProblem, Strategy
+from stewart_apc.preload.problem import PreloadPreview, PreloadProblem, Strategy
 from stewart_apc.preload.registry import load_strategy
 from stewart_apc.sim.ballscrew import (
     Anchor,
@@ -125,7 +127,7 @@ def simulate_experiment(
         # The controller's model knows the description's masses, not the extra mass.
         model_platform = plant_platform(platform, preload, 0.0)
         active = _ActivePreload(
-            chosen, limits, settings, model_platform, plant, path, grid, home.lengths[0, 6]
+            chosen, limits, settings, model_platform, plant, path, grid, home.lengths[0, 6], env
         )
     preload0 = active.first if active is not None else 0.0
 
@@ -194,6 +196,23 @@ def simulate_experiment(
         min_abs_leg_force=float(counts.min_abs[0]),
         threshold=limits.threshold,
     )
+
+
+def experiment_loop(
+    platform: Platform, settings: ExperimentSettings | None = None
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``(A, b, c)`` of the redundant leg's force loop as the experiment closes it, for a
+    strategy that plans with it: :func:`~stewart_apc.control.force_control.closed_loop_matrices`
+    of the settings' leg (Table 6's by default) fed back the shock absorber's travel,
+    ``k_hat (x_b - x_s)``, instead of the whole preload of Eq. 21. The error enters the loop
+    as ``f_7d`` does, through ``b``, so measuring ``m s`` in place of ``c s`` is
+    ``A + b (c - m)^T``; the output stays Eq. 21's preload."""
+    settings = settings or ExperimentSettings()
+    params = settings.redundant or redundant_params(platform)
+    A, b, c = closed_loop_matrices(params, settings.tick, 10)
+    travel = np.zeros_like(c)
+    travel[0] = params.stiffness_estimate
+    return A + np.outer(b, c - travel), b, c
 
 
 @dataclass(frozen=True)
@@ -273,7 +292,13 @@ def _desired_path(plant: Platform, case: LoadCase, grid: _TickGrid) -> _DesiredP
 class _ActivePreload:
     """APC's side of each tick: the strategy on the latest load-cell sample (Eqs. 16-18),
     the redundant leg's force loop (Eq. 22 around Eqs. 19-21) tracking the result. Carries
-    the previous preload and the loop between ticks."""
+    the previous preload and the loop between ticks.
+
+    A strategy that plans ahead (:meth:`~stewart_apc.preload.problem.Strategy.preview_length`)
+    gets the ticks to come as the rig's controller could forecast them: the model's
+    :math:`(a, B)` on the prescribed states with the specimen model's wrench there, and what
+    the platform's motion adds to the preload the leg reaches (the force loop run on the
+    prescribed motion of the leg with its first preload held, minus that preload)."""
 
     def __init__(
         self,
@@ -285,11 +310,13 @@ class _ActivePreload:
         path: _DesiredPath,
         grid: _TickGrid,
         l7_home: float,
+        env: StiffEnvironment,
     ):
         at = grid.ticks
         pose, twist, accel = path.pose[at], path.twist[at], path.accel[at]
         # Eq. 14 for the redundant leg, at the ticks only.
-        self.x_sdd = leg_motion(leg_geometry(plant, pose), twist, accel).accelerations[:, 6]
+        motion = leg_motion(leg_geometry(plant, pose), twist, accel)
+        self.x_sdd = motion.accelerations[:, 6]
         model = make_model(settings.model, model_platform)
         self.base = model.affine(pose, twist, accel, np.zeros((grid.n_ticks, 6)))
         # Every model is affine in the wrench: its map is read off unit wrenches once.
@@ -309,12 +336,39 @@ class _ActivePreload:
         self.loop = RedundantLegLoop(
             self.params, tick=settings.tick, inner_steps=10, initial_preload=self.first
         )
+        self.ahead = strategy.preview_length()
+        if self.ahead:
+            wrench = env.wrench(pose)
+            self.forecast_a = self.base.a + np.einsum("nij,nj->ni", self.wrench_map, wrench)
+            self.motion = self._motion_preload(settings.tick, motion.rates[:, 6])
+
+    def _motion_preload(self, tick: float, rates: FloatArray) -> FloatArray:
+        """What the platform's prescribed motion of the redundant leg adds to the preload
+        the leg reaches by the end of each tick (N, (n, 1)): its loop from rest at the first
+        preload, held, on the desired length changes and ``rates``, minus that preload."""
+        loop = RedundantLegLoop(self.params, tick=tick, inner_steps=10, initial_preload=self.first)
+        plant, held = loop.plant, self.first
+        reached = np.empty((len(rates), 1))
+        for k, x_s in enumerate(self.l7_desired.tolist()):
+            measured = self.params.stiffness_estimate * (plant.x_b - plant.x_s)
+            reached[k] = loop.step(held, x_s, x_s, rates[k], self.x_sdd[k], measured) - held
+        return reached
+
+    def _preview(self, k: int) -> PreloadPreview | None:
+        """The forecast of the ticks after ``k`` for a strategy that plans ahead."""
+        if not self.ahead:
+            return None
+        ahead = slice(k + 1, k + 1 + self.ahead)
+        motion = self.motion[k : k + 1 + self.ahead]
+        return PreloadPreview(self.forecast_a[ahead], self.base.B[ahead], motion)
 
     def step(self, k: int, latest: FloatArray, l7: float, l7_rate: float) -> tuple[float, float]:
         """Tick ``k`` on the load-cell sample ``latest``, the redundant leg at length ``l7``
         moving at ``l7_rate``: ``(desired preload, the leg's force at the tick's end)``."""
         a = self.base.a[k] + self.wrench_map[k] @ latest
-        problem = PreloadProblem(a, self.base.B[k], self.limits, self.previous, self.sign)
+        problem = PreloadProblem(
+            a, self.base.B[k], self.limits, self.previous, self.sign, preview=self._preview(k)
+        )
         solution = self.strategy.solve(problem)
         self.previous = solution.preload
         desired = float(solution.preload[0])

@@ -8,7 +8,9 @@ the runtime's own :func:`~stewart_apc.control.control_tick.solve_preload`, on th
 wrench (optional load-cell noise and a one-tick delay), while the legs feel the *true* one.
 A strategy that plans ahead (:meth:`~stewart_apc.preload.problem.Strategy.preview_length`)
 gets the forecast of the ticks to come: the prescribed trajectory through the environment
-model, that is, the true affine model, noise-free.
+model, that is, the true affine model, noise-free, and, where a force loop follows the
+optimiser (:mod:`~stewart_apc.sim.force_tracking`), what the platform's motion adds to the
+preload the redundant leg reaches (:attr:`~stewart_apc.preload.problem.PreloadPreview.motion`).
 """
 
 from __future__ import annotations
@@ -105,6 +107,12 @@ class OptimisationRun:
         return cols
 
 
+def run_times(case: LoadCase, rate_hz: float = 100.0) -> FloatArray:
+    """The ticks of a run of ``case`` at ``rate_hz`` (s), from 0 to its end."""
+    t: FloatArray = np.arange(0.0, case.duration + 0.5 / rate_hz, 1.0 / rate_hz)
+    return t
+
+
 def simulate_optimisation(
     platform: Platform,
     case: LoadCase,
@@ -116,14 +124,17 @@ def simulate_optimisation(
     delay_ticks: int = 0,
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
+    motion: FloatArray | None = None,
 ) -> OptimisationRun:
     """Run ``strategy`` at ``rate_hz`` through ``case`` against a stiff environment
-    (``stiffness`` in N/mm and N*m/deg, about the interaction point)."""
+    (``stiffness`` in N/mm and N*m/deg, about the interaction point). ``motion`` (N, m),
+    per tick of :func:`run_times`, is what the platform's motion adds to the preload the
+    redundant legs reach, previewed with the rest to a strategy that plans ahead."""
     if not 1.0 <= rate_hz <= 10_000.0:
         raise InputError("rate_hz", rate_hz, "must lie in [1, 10000]")
     if delay_ticks < 0:
         raise InputError("delay_ticks", delay_ticks, "must not be negative")
-    t = np.arange(0.0, case.duration + 0.5 / rate_hz, 1.0 / rate_hz)
+    t = run_times(case, rate_hz)
     pose, twist, accel = platform_trajectory(platform, case, t)
     wrench = StiffEnvironment.from_edge(platform, list(stiffness)).wrench(pose)
     rng = np.random.default_rng(seed)
@@ -149,7 +160,11 @@ def simulate_optimisation(
     for k in range(n):
         started = time.perf_counter()
         preview = (
-            PreloadPreview(true.a[k + 1 : k + 1 + ahead], true.B[k + 1 : k + 1 + ahead])
+            PreloadPreview(
+                true.a[k + 1 : k + 1 + ahead],
+                true.B[k + 1 : k + 1 + ahead],
+                None if motion is None else motion[k : k + 1 + ahead],
+            )
             if ahead
             else None
         )

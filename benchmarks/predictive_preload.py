@@ -13,14 +13,15 @@ Per run: ticks with some tracked leg force below ``f_bt`` (or past ``f_max``, or
 wrong sign), sign changes of any leg's tracked force, mean and peak ``|f_7d|`` and the
 median solve time.
 
-``--experiment`` runs the experiment simulation instead (Section 5: the Section 5 load
-cases, ballscrew legs with backlash, the noisy load cell, Table 6's redundant leg, limits
+``--experiment`` runs the experiment simulation instead (its Section 5 load cases,
+ballscrew legs with backlash, the noisy load cell, Table 6's redundant leg, limits
 ``f_bt = 80 N``, ``f_sm = 20 N``, default settings): ``predictive`` at ``f_sm = 5 N`` (the
-experiment's limits with the margin cut, through :class:`AtMargin`) with Table 6's loop
-model, against ``interval`` and ``incremental`` at the experiment's 20 N, at the paper's
-speed and 10x. Per run: ticks with some leg's force (the nut's contact force, 1 kHz) below
-``f_bt``, the legs' sign changes, mean and peak ``|f_7d|``, the median solve time, and the
-RMS pose errors of Table 7.
+experiment's limits with the margin cut, through :class:`AtMargin`) with the experiment's
+loop model (:func:`~stewart_apc.sim.experiment.experiment_loop`), against ``interval`` and
+``incremental`` at the experiment's 20 N (and, for reference, ``predictive`` at 20 N and
+``interval`` at 5 N), at the paper's speed and 10x. Per run: ticks with some leg's force
+(the nut's contact force, 1 kHz) below ``f_bt``, the legs' sign changes, the lowest leg
+force, mean and peak ``|f_7d|``, the RMS pose errors of Table 7 and the wall time.
 
 ``--backends`` measures the QP backends instead: the programs ``predictive`` solves over one
 run (x-shear on the upper preset at 10x speed, 300 ticks, 5 N margin) are recorded and each
@@ -29,7 +30,8 @@ previous program where it takes a warm start (OSQP: primal; ProxQP: primal and d
 against Clarabel's answers.
 
     python benchmarks/predictive_preload.py [--json] [--cases shear-x,...] [--solver piqp]
-    python benchmarks/predictive_preload.py --experiment [--json] [--cases ...] [--speeds 1,10]
+        [--presets paper-upper,paper-inner] [--speeds 1,10]
+    python benchmarks/predictive_preload.py --experiment [same options]
     python benchmarks/predictive_preload.py --backends [--json]
 """
 

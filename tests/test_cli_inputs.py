@@ -349,3 +349,16 @@ def test_output_to_a_closed_pipe_ends_quietly(argv):
         err = proc.stderr.read().decode()
         assert proc.wait(timeout=120) == 0, err
         assert err == ""
+
+
+def test_an_unknown_rig_simulator_is_one_line_naming_the_installed_ones(tmp_path, capsys):
+    text = (URDF_DIR.parent / "rigs" / "sim.toml").read_text()
+    assert "[simulation]" in text
+    rig = tmp_path / "rig.toml"
+    rig.write_text(text.replace("[simulation]\n", '[simulation]\nsimulator = "devcies"\n', 1))
+    assert main(["run", "--config", str(rig), "--check"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "stewart-apc run: error: simulation.simulator = 'devcies': unknown simulator; "
+        "installed: devices"
+    ]

@@ -95,7 +95,7 @@ def implementations() -> list[Implementation]:
         for path in sorted(root.rglob("*.py")):
             module = ".".join(path.relative_to(root).with_suffix("").parts)
             relative = path.relative_to(ROOT).as_posix()
-            found += _in_module(ast.parse(path.read_text()), path, module, relative)
+            found += _in_module(path.read_text(), module, relative)
     for path in sorted((ROOT / "urdf").glob("*.toml")):
         relative = path.relative_to(ROOT).as_posix()
         for field in FIELD.finditer(path.read_text()):
@@ -105,16 +105,16 @@ def implementations() -> list[Implementation]:
     return sorted(found, key=lambda i: (i.kind != "Eq", i.number, i.name))
 
 
-def _in_module(tree: ast.Module, path: Path, module: str, relative: str) -> list[Implementation]:
+def _in_module(text: str, module: str, relative: str) -> list[Implementation]:
     found = []
-    lines = path.read_text().splitlines()
-    for node, qualname in _definitions(tree, module):
+    lines = text.splitlines()
+    for node, qualname in _definitions(ast.parse(text), module):
         if isinstance(node, ast.Assign):
             above = lines[node.lineno - 2] if node.lineno >= 2 else ""
-            text = above if above.lstrip().startswith("#:") else ""
+            doc = above if above.lstrip().startswith("#:") else ""
         else:
-            text = ast.get_docstring(node) or ""
-        for field in FIELD.finditer(text):
+            doc = ast.get_docstring(node) or ""
+        for field in FIELD.finditer(doc):
             refs = references(field["refs"])
             found += [Implementation(kind, n, qualname, relative) for kind, n in refs]
     return found

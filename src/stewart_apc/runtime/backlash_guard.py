@@ -91,7 +91,7 @@ class BacklashGuard:
         self._peak = 0.0
         self._peaks: list[float] = []  # raw |error| peak of each window
         self._detrended: list[float] = []  # peak about each window's line fit
-        self._crossings: list[float] = []  # zero crossings of the error in each window
+        self._crossings: list[int] = []  # zero crossings of the error in each window
         self._samples = np.zeros(settings.window)
         self._ramp = np.arange(settings.window) - (settings.window - 1) / 2.0
         self._ramp_norm = float(self._ramp @ self._ramp)

@@ -48,7 +48,7 @@ from stewart_apc.model.trajectories import (
     LoadCase,
     case_named,
 )
-from stewart_apc.plugins import plugin_names
+from stewart_apc.plugins import load_plugin
 from stewart_apc.preload.registry import load_strategy
 
 ROLES = ("hexapod", "redundant_leg", "load_cell")
@@ -59,6 +59,7 @@ TABLES = {5: RIG_TABLE_5, 6: TABLE_6}
 Timeout = Annotated[PositiveFloat, Field(le=60.0)]  # s; a safety timeout beyond a minute is a typo
 SIMULATED_KEYS = frozenset({"port", "key_file"})
 SIMULATORS = "stewart_apc.rig_simulators"  # the entry-point group of rig simulators
+SIMULATOR_FIELD = "simulation.simulator"
 U32 = Annotated[StrictInt, Field(ge=0, lt=1 << 32)]
 
 
@@ -277,13 +278,8 @@ def rig_from_dict(data: dict[str, Any], source: str = "") -> Rig:
                 raise InputError(f"drivers.{role}.driver", name, error.reason) from None
             raise
     simulation = None if checked.simulation is None else checked.simulation.model_dump()
-    if simulation is not None and simulation["simulator"] not in plugin_names(SIMULATORS):
-        installed = ", ".join(plugin_names(SIMULATORS)) or "none"
-        raise InputError(
-            "simulation.simulator",
-            simulation["simulator"],
-            f"unknown rig simulator; installed: {installed}",
-        )
+    if simulation is not None:  # the simulator exists, as the drivers and strategy do
+        load_plugin(SIMULATORS, simulation["simulator"], SIMULATOR_FIELD)
     safe = checked.safe_state
     return Rig(
         platform=platform,

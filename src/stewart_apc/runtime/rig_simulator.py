@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 from stewart_apc.errors import InputError
 from stewart_apc.plugins import load_plugin
-from stewart_apc.runtime.rig import SIMULATORS, Rig
+from stewart_apc.runtime.rig import SIMULATOR_FIELD, SIMULATORS, Rig
 
 
 class RunningRig(Protocol):
@@ -61,5 +61,5 @@ def rig_simulator(rig: Rig) -> RigSimulator:
     if rig.simulation is None:
         raise InputError("simulation", None, "the rig file has no [simulation] table")
     name = rig.simulation["simulator"]
-    factory: type[RigSimulator] = load_plugin(SIMULATORS, name, "simulation.simulator")
+    factory: type[RigSimulator] = load_plugin(SIMULATORS, name, SIMULATOR_FIELD)
     return factory()

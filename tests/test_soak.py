@@ -9,7 +9,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
-from stewart_apc_drivers.simulated_rig.soak import busy_neighbours, soak
+from stewart_apc_drivers.simulated_rig.soak import busy_neighbours, machine_floor, soak, steal_ms
 
 ROOT = Path(__file__).resolve().parents[1]
 RIG = tomllib.loads((ROOT / "rigs" / "sim.toml").read_text())
@@ -32,3 +32,17 @@ def test_a_minute_under_load_keeps_every_leg_out_of_backlash():
         assert row["preload_sign_changes"] == 0, row
         assert row["oscillation_detections"] == 0, row
         assert row["devices_disabled"], row
+
+
+def test_the_machine_floor_sleeps_every_tick_and_orders_its_lateness():
+    before = steal_ms()
+    floor = machine_floor(200.0, 0.5, 1)
+    after = steal_ms()
+    assert floor["ticks"] == 100
+    assert 0.0 <= floor["late_us_p99"] <= floor["late_us_max"]
+    assert floor["ticks_late_over_5ms"] <= floor["ticks"]
+    if before is not None and after is not None:
+        # Steal is a counter since boot: it never goes back, and the floor's share of it
+        # is within what the machine lost while it ran.
+        assert after >= before
+        assert 0 <= floor["steal_ms"] <= after - before + 10

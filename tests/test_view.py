@@ -13,7 +13,7 @@ from urllib.parse import urlsplit
 import numpy as np
 import pytest
 import umsgpack
-from meshcat.commands import SetAnimation, SetProperty
+from meshcat.commands import SetAnimation, SetProperty, SetTransform
 
 from stewart_apc.cli import main
 from stewart_apc.dynamics import make_model
@@ -32,6 +32,7 @@ from stewart_apc.viewer import (
 )
 from stewart_apc.viewer.arrows import HEAD_LENGTH, arrow_matrices
 from stewart_apc.viewer.frames import LEG_COLUMNS, POSE_COLUMNS, WRENCH_COLUMNS
+from stewart_apc.viewer.scene import CAMERA_DIRECTION
 from stewart_apc.viewer.server import page_url
 from tests.data import THREE_LEGS, TWO_UPPER, spec_id
 
@@ -318,3 +319,34 @@ def test_a_two_leg_log_replays_both_preloads_and_needs_both_columns():
     del cols["preload_2_N"]
     with pytest.raises(InputError, match="missing columns preload_2_N"):
         log_frames(platform, cols, "two.csv")
+
+
+@pytest.mark.parametrize("name", ["paper-upper", "paper-inner", "octapod"])
+def test_the_camera_frames_every_body_and_arrow_tip(name):
+    """The view is framed on everything it draws: every body's origin and every force
+    arrow's tip lies in the cube the camera is set back from (the octapod's leg arrows
+    rise above its highest joint, which framing on the joints alone cut off)."""
+    platform = load_platform(name)
+    preload = [-70.0] * platform.n_redundant if name == "octapod" else [-100.0]
+    scene = scene_at(view_model(platform), preload, (0.0, 0.0, -50.0, 0.0, 0.0, 0.0))
+    shift = next(c for c in scene.commands if isinstance(c, SetTransform) and
+                 c.path.lower() == "/meshcat/stewart").matrix  # fmt: skip
+    target = -np.asarray(shift)[:3, 3]
+    x, z, minus_y = next(
+        c.value for c in scene.commands
+        if isinstance(c, SetProperty) and c.key == "position" and "Cameras" in c.path.lower()
+    )  # fmt: skip
+    half = 0.5 * np.linalg.norm([x, -minus_y, z]) / np.linalg.norm(CAMERA_DIRECTION)
+    points = []
+    for c in scene.commands:
+        if not isinstance(c, SetTransform) or c.path.lower() == "/meshcat/stewart":
+            continue
+        M = np.asarray(c.matrix)
+        path = c.path.lower()
+        if path.endswith("/head"):
+            points.append(M[:3, 3] + 0.5 * HEAD_LENGTH * M[:3, 1])
+        elif path.startswith(BODIES):
+            points.append(M[:3, 3])
+    points = np.array(points)
+    assert len(points) > 20
+    assert np.all(np.abs(points - target) <= half + 1e-9), np.max(np.abs(points - target), 0)

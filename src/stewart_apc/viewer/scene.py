@@ -95,12 +95,13 @@ def platform_scene(view: ViewModel, frames: PlatformFrames, title: str = "") -> 
     sign = force_sign(frames.leg_forces[0])
     zones = leg_zones(frames.leg_forces, platform.limits, sign)
     placements = _placements(view, frames)
+    low, high = _bounds(view, placements)
     commands: list[Command] = [
         SetProperty("top_color", BACKGROUND[0], Path(("Background",))),
         SetProperty("bottom_color", BACKGROUND[1], Path(("Background",))),
         *_objects(view),
-        *_readout(view, frames, sign, title),
-        *camera_commands(ROOT, *_camera(platform)),
+        *_readout(view, frames, sign, title, _readout_anchor(low, high)),
+        *camera_commands(ROOT, *_camera(low, high)),
     ]
     visibility = _visibility(view, zones)
     commands += [SetTransform(M[0], path) for path, M in placements.items()]
@@ -175,7 +176,9 @@ def _scale(magnitudes: FloatArray) -> float:
     return ARROW_LENGTH / largest if largest > 0.0 else 0.0
 
 
-def _readout(view: ViewModel, frames: PlatformFrames, sign: float, title: str) -> list[Command]:
+def _readout(
+    view: ViewModel, frames: PlatformFrames, sign: float, title: str, anchor: FloatArray
+) -> list[Command]:
     limits = view.platform.limits
     f = frames.leg_forces
     scale = _scale(np.abs(np.concatenate([f, frames.preload], axis=1)))
@@ -198,34 +201,53 @@ def _readout(view: ViewModel, frames: PlatformFrames, sign: float, title: str) -
     sprite, (width, height) = text_sprite(lines)
     h = READOUT_HEIGHT * len(lines)
     M = np.diag([h * width / height, h, 1.0, 1.0])
-    M[:3, 3] = _readout_anchor(view.platform)
+    M[:3, 3] = anchor
     path = ROOT.append("readout")
     return [SetObject(sprite, path=path), SetTransform(M, path)]
 
 
-def _extent(platform: Platform) -> tuple[float, float, float]:
-    """Radius, bottom and top of the platform's bounding cylinder about the z axis (m), the
-    base plane included: a redundant leg below the base (the inner legs) widens it down."""
-    points = np.vstack([platform.all_base_joints, platform.all_platform_joints + platform.home[:3]])
-    radius = float(np.max(np.linalg.norm(points[:, :2], axis=1)))
-    return radius, min(0.0, float(np.min(points[:, 2]))), float(np.max(points[:, 2]))
+def _half_extent(geometry: mg.Geometry) -> FloatArray:
+    """Half the sides of the box about a meshcat primitive, in its own frame (a cylinder
+    along y)."""
+    if isinstance(geometry, mg.Box):
+        return 0.5 * np.asarray(geometry.lengths, dtype=float)
+    if isinstance(geometry, mg.Cylinder):
+        radius = max(geometry.radiusTop, geometry.radiusBottom)
+        return np.array([radius, 0.5 * geometry.height, radius])
+    if isinstance(geometry, mg.Sphere):
+        return np.full(3, float(geometry.radius))
+    raise TypeError(f"no extent for a {type(geometry).__name__}")
 
 
-def _camera(platform: Platform) -> tuple[FloatArray, FloatArray]:
-    """Target and eye: the platform's bounding cylinder seen from the front right, above."""
-    radius, bottom, top = _extent(platform)
-    size = max(2.0 * radius, top - bottom)
-    target = np.array([0.0, 0.0, 0.5 * (bottom + top)])
+def _bounds(view: ViewModel, placements: dict[Path, FloatArray]) -> tuple[FloatArray, FloatArray]:
+    """Lowest and highest corner of the box about everything the scene draws, over all its
+    frames: the bodies, the mounts and the force arrows."""
+    shapes = {ROOT.append(f"bodies/{v.name}"): v.geometry for v in view.visuals}
+    arrow_parts = {part: mesh.geometry for part, mesh in arrow_meshes((0.0, 0.0, 0.0)).items()}
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+    corners = []
+    for path, M in placements.items():
+        shape = shapes.get(path) or arrow_parts[path.entries[-1]]
+        local = signs * _half_extent(shape)
+        corners.append(np.einsum("nij,cj->nci", M[:, :3, :3], local) + M[:, None, :3, 3])
+    points = np.concatenate(corners, axis=1).reshape(-1, 3)
+    return points.min(axis=0), points.max(axis=0)
+
+
+def _camera(low: FloatArray, high: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Target and eye: the box about the scene seen from the front right, above."""
+    size = float(max(high[0] - low[0], high[1] - low[1], high[2] - low[2]))
+    target = 0.5 * (low + high)
     return target, target + size * CAMERA_DIRECTION
 
 
-def _readout_anchor(platform: Platform) -> FloatArray:
+def _readout_anchor(low: FloatArray, high: FloatArray) -> FloatArray:
     """Upper left of the view: up and to the left of the camera's line of sight."""
-    radius, bottom, top = _extent(platform)
-    size = max(2.0 * radius, top - bottom)
+    size = float(max(high[0] - low[0], high[1] - low[1], high[2] - low[2]))
     left = np.cross([0.0, 0.0, 1.0], -CAMERA_DIRECTION)
+    centre = 0.5 * (low + high)
     return np.array(
-        [0.0, 0.0, bottom + 0.9 * (top - bottom)]
+        [centre[0], centre[1], low[2] + 0.9 * (high[2] - low[2])]
     ) + 0.55 * size * left / np.linalg.norm(left)
 
 

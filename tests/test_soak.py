@@ -9,7 +9,10 @@ import tomllib
 from pathlib import Path
 
 import pytest
+from stewart_apc_drivers.simulated_rig.process import SimulatedRig, simulation_spec
 from stewart_apc_drivers.simulated_rig.soak import busy_neighbours, machine_floor, soak, steal_ms
+
+from stewart_apc.runtime.rig import rig_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 RIG = tomllib.loads((ROOT / "rigs" / "sim.toml").read_text())
@@ -46,3 +49,17 @@ def test_the_machine_floor_sleeps_every_tick_and_orders_its_lateness():
         # is within what the machine lost while it ran.
         assert after >= before
         assert 0 <= floor["steal_ms"] <= after - before + 10
+
+
+@pytest.mark.timeout(60)
+def test_the_simulated_rig_keeps_its_start_up_heap_out_of_the_collector():
+    """A full collection of the rig process's start-up heap held the interpreter lock for
+    longer than the load cell's stall timeout, silencing every simulated device; read
+    back from the running process, that heap is frozen and what is left is small."""
+    simulated = SimulatedRig(simulation_spec(rig_from_dict(RIG, "rigs/sim.toml")))
+    try:
+        heap = simulated.state()["heap"]
+    finally:
+        simulated.close()
+    assert heap["frozen"] > 50_000, heap
+    assert heap["collected"] < 0.1 * heap["frozen"], heap

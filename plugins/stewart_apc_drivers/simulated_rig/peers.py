@@ -11,6 +11,7 @@ when the controller disables itself.
 
 from __future__ import annotations
 
+import gc
 import json
 import threading
 from typing import Any
@@ -89,6 +90,13 @@ class Peers:
             np.asarray(spec["calibration"], dtype=float),
             seed=spec["seed"],
         )
+        # Everything built so far lives as long as the process. A full collection of it
+        # (some 90,000 objects: numpy, scipy, pinocchio, numba) holds the interpreter
+        # lock for 60-230 ms on a 2-core machine, and meanwhile no simulated device
+        # answers: the load cell fell silent past its 50 ms stall timeout, the EPOS2's
+        # state went 174 ms stale. Frozen, the collector no longer visits it.
+        gc.collect()
+        gc.freeze()
         self.hexapod.start()
         self.ports = {
             "hexapod": self.hexapod.port,
@@ -127,8 +135,10 @@ class Peers:
 
     def state(self) -> dict[str, Any]:
         """What the devices themselves report: the EPOS2's statusword and velocity
-        demand, the controller's state and counters."""
+        demand, the controller's state and counters; and the process's ``heap``: the
+        objects frozen out of the collector and those it still visits."""
         return {
+            "heap": {"frozen": gc.get_freeze_count(), "collected": len(gc.get_objects())},
             "redundant_leg": {
                 "statusword": self.epos2.statusword,
                 "operation_enabled": self.epos2.statusword & 0x6F == 0x27,

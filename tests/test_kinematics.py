@@ -18,7 +18,12 @@ from stewart_apc.model.kinematics import (
     leg_motion,
     wrench_at_origin,
 )
-from stewart_apc.model.pose import euler_rate_matrix, rotation_angles, rotation_matrix
+from stewart_apc.model.pose import (
+    euler_rate_matrix,
+    rotation_angles,
+    rotation_matrix,
+    rotation_vector,
+)
 
 SCALE = np.array([0.03, 0.03, 0.03, 0.1, 0.1, 0.1])
 
@@ -186,3 +191,18 @@ def test_compiled_wrench_at_origin_is_wrench_at_origin(upper, offset, wrench):
     subtract_wrench_at_origin(geo.R[0], upper.interaction_point, w[0], W)
     moved = wrench_at_origin(geo, upper.interaction_point, w)[0]
     np.testing.assert_allclose(-W, moved, rtol=1e-14, atol=1e-11)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-3.1, 3.1), min_size=3, max_size=3), st.integers(1, 4))
+def test_rotation_vector_is_the_log_of_the_rotation_alone_and_in_a_batch(vector, n):
+    """One matrix (Pinocchio's log3) and a batch (scipy) give the same rotation vector,
+    which turns back into the matrix through Rodrigues' formula (scipy's from_rotvec)."""
+    vector = np.array(vector)
+    R = Rotation.from_rotvec(vector).as_matrix()
+    alone = rotation_vector(R)
+    batch = rotation_vector(np.broadcast_to(R, (n, 2, 3, 3)))
+    assert alone.shape == (3,) and batch.shape == (n, 2, 3)
+    np.testing.assert_allclose(batch, np.broadcast_to(alone, (n, 2, 3)), atol=1e-9)
+    np.testing.assert_allclose(Rotation.from_rotvec(alone).as_matrix(), R, atol=1e-9)
+    assert np.linalg.norm(alone) <= np.pi + 1e-9

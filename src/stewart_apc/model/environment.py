@@ -11,12 +11,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
 from stewart_apc.model.description import Platform
-from stewart_apc.model.pose import DEG, MM, rotation_matrix
+from stewart_apc.model.pose import DEG, MM, rotation_matrix, rotation_vector
 
 
 @dataclass(frozen=True)
@@ -44,5 +43,5 @@ class StiffEnvironment:
         R = rotation_matrix(pose[:, 3:])
         R0 = rotation_matrix(p.home[3:])
         dp = pose[:, :3] + R @ p.interaction_point - (p.home[:3] + R0 @ p.interaction_point)
-        dtheta = Rotation.from_matrix(R @ R0.T).as_rotvec()
+        dtheta = rotation_vector(R @ R0.T)
         return -np.concatenate([dp, dtheta], axis=-1) * self.stiffness

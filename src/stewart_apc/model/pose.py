@@ -36,6 +36,21 @@ def rotation_matrix(angles: FloatArray) -> FloatArray:
     return R
 
 
+def rotation_vector(R: FloatArray) -> FloatArray:
+    """The rotation vector (unit axis times angle, rad) of rotation matrices ``(..., 3, 3)``,
+    the logarithm on SO(3); returns ``(..., 3)``."""
+    R = np.asarray(R, dtype=float)
+    if R.size == 9:
+        # One pose per simulator cycle: Pinocchio's log3 takes about 10 us where scipy's
+        # Rotation takes 60 times longer, most of a 1 kHz simulated controller's cycle.
+        import pinocchio as pin
+
+        return np.asarray(pin.log3(R.reshape(3, 3))).reshape(*R.shape[:-2], 3)
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(R.reshape(-1, 3, 3)).as_rotvec().reshape(*R.shape[:-2], 3)
+
+
 _Trig = TypeVar("_Trig", float, FloatArray)
 
 

@@ -35,6 +35,10 @@ def test_a_minute_under_load_keeps_every_leg_out_of_backlash():
         assert row["preload_sign_changes"] == 0, row
         assert row["oscillation_detections"] == 0, row
         assert row["devices_disabled"], row
+        # the controller took the runtime's set-points, and none was forged or replayed
+        counters = row["controller_counters"]
+        assert counters["accepted"] > row["ticks"] / 2, counters
+        assert counters["forged"] == counters["replayed"] == 0, counters
 
 
 def test_the_machine_floor_sleeps_every_tick_and_orders_its_lateness():

@@ -92,9 +92,9 @@ class Peers:
         )
         # Everything built so far lives as long as the process. A full collection of it
         # (some 90,000 objects: numpy, scipy, pinocchio, numba) holds the interpreter
-        # lock for 60-230 ms on a 2-core machine, and meanwhile no simulated device
-        # answers: the load cell fell silent past its 50 ms stall timeout, the EPOS2's
-        # state went 174 ms stale. Frozen, the collector no longer visits it.
+        # lock for 60-230 ms on a 2-core machine, longer than the load cell's 50 ms
+        # stall timeout, and meanwhile no simulated device answers. Frozen, the
+        # collector no longer visits it.
         gc.collect()
         gc.freeze()
         self.hexapod.start()

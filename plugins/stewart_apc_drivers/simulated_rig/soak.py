@@ -126,6 +126,9 @@ def soak(
         "oscillation_detections": data["oscillation_detections"],
         "min_leg_force_N": data["min_leg_force_N"],
         "faults": [f"{f['kind']}: {f['message']}" for f in summary.faults],
+        # what the simulated controller made of the runtime's datagrams (accepted, lost,
+        # replayed, reordered, forged, ...), read back from it
+        "controller_counters": devices["hexapod"]["counters"],
         "devices_disabled": not devices["redundant_leg"]["operation_enabled"]
         and devices["hexapod"]["state"] in ("DISABLED", "FAULT"),
         "realtime": summary.realtime.get("policy", ""),

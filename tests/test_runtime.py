@@ -332,3 +332,27 @@ def test_predictive_strategy_plans_over_the_rig_forecast_without_backlash(tmp_pa
     poses = np.array([float(r["length_1_m"]) for r in ran])
     assert np.ptp(poses) > 1e-4  # the platform moved through the load case
     print("predictive on the rig: compute us p50", np.median([float(r["compute_us"]) for r in ran]))
+
+
+@pytest.mark.timeout(60)
+def test_the_drives_are_disabled_before_the_collector_runs_again(tmp_path, monkeypatch):
+    """A full collection pauses the process for tens of milliseconds: the run keeps the
+    collector off until every drive is disabled and confirmed, then turns it back on."""
+    import gc
+
+    import stewart_apc.runtime.loop as loop
+
+    during = []
+
+    def shut_down(drivers, disable_timeout):
+        during.append(gc.isenabled())
+        return real(drivers, disable_timeout)
+
+    real = loop.shut_down
+    monkeypatch.setattr(loop, "shut_down", shut_down)
+    assert gc.isenabled()
+    summary, *_, devices = run_simulated(tmp_path, duration=1.0)
+    assert summary.outcome == "completed", summary.final_state
+    assert during == [False]
+    assert gc.isenabled()
+    assert_devices_disabled(devices)

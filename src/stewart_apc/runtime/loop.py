@@ -324,12 +324,15 @@ def run(
             )
             return replace(summary, realtime=realtime.as_dict())
         finally:
-            sys.setswitchinterval(switch)
-            if gc_was_enabled:
-                gc.enable()
-            shut_down(drivers, rig.disable_timeout)
-            log.close()
-            restore(realtime)
+            try:
+                # Disabled and confirmed before a collection may pause the process again.
+                shut_down(drivers, rig.disable_timeout)
+            finally:
+                sys.setswitchinterval(switch)
+                if gc_was_enabled:
+                    gc.enable()
+                log.close()
+                restore(realtime)
 
 
 def control_tick(rig: Rig) -> ControlTick:

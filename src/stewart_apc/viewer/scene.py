@@ -234,21 +234,24 @@ def _bounds(view: ViewModel, placements: dict[Path, FloatArray]) -> tuple[FloatA
     return points.min(axis=0), points.max(axis=0)
 
 
+def _size(low: FloatArray, high: FloatArray) -> float:
+    """The longest side of the box about the scene."""
+    return float(np.max(high - low))
+
+
 def _camera(low: FloatArray, high: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Target and eye: the box about the scene seen from the front right, above."""
-    size = float(max(high[0] - low[0], high[1] - low[1], high[2] - low[2]))
     target = 0.5 * (low + high)
-    return target, target + size * CAMERA_DIRECTION
+    return target, target + _size(low, high) * CAMERA_DIRECTION
 
 
 def _readout_anchor(low: FloatArray, high: FloatArray) -> FloatArray:
     """Upper left of the view: up and to the left of the camera's line of sight."""
-    size = float(max(high[0] - low[0], high[1] - low[1], high[2] - low[2]))
     left = np.cross([0.0, 0.0, 1.0], -CAMERA_DIRECTION)
     centre = 0.5 * (low + high)
-    return np.array(
-        [centre[0], centre[1], low[2] + 0.9 * (high[2] - low[2])]
-    ) + 0.55 * size * left / np.linalg.norm(left)
+    return np.array([centre[0], centre[1], low[2] + 0.9 * (high[2] - low[2])]) + 0.55 * _size(
+        low, high
+    ) * left / np.linalg.norm(left)
 
 
 def _animation(

@@ -6,10 +6,11 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint bench clean browser notebooks
 
-$(STAMP): pyproject.toml
+# constraints.txt holds the versions the suite last passed with (a lock of the test venv).
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[test]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -33,7 +34,7 @@ lint: $(STAMP)
 
 # JupyterLab on notebooks/, from the `notebooks` extra installed into the same venv.
 $(VENV)/.notebooks: $(STAMP)
-	$(BIN)/pip install --quiet -e '.[notebooks]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[notebooks]'
 	touch $@
 
 # --allow-root only lifts Jupyter's refusal to run as root, as on these machines.

@@ -160,7 +160,7 @@ def sweep(
         raise InputError(
             "step", step, f"gives {count:.3g} points (at most {MAX_POINTS}); use a coarser step"
         )
-    values = np.round(start + step * np.arange(count), 9)
+    values = np.round(start + step * np.arange(count, dtype=float), 9)
     return _sweep_at(platform, axis, values, leg)
 
 

@@ -466,7 +466,7 @@ def _run(
         wrench = last.get("wrench", (math.nan,) * 6)
         forces = out.measured_forces.tolist() if out else [math.nan] * 6
         row = [
-            log.rows,
+            str(log.rows),
             f"{time.perf_counter() - schedule.start:.6f}",
             f"{late * 1e6:.1f}",
             f"{compute * 1e6:.1f}",

@@ -90,4 +90,5 @@ class ExperimentRun:
 
 def _hold(times: np.ndarray, at: np.ndarray) -> np.ndarray:
     """Index of the latest sample of ``times`` at or before each of ``at``."""
-    return np.clip(np.searchsorted(times, at + 1e-12, side="right") - 1, 0, len(times) - 1)
+    latest = np.searchsorted(times, at + 1e-12, side="right") - 1
+    return np.asarray(np.clip(latest, 0, len(times) - 1))

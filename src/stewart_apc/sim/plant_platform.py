@@ -46,9 +46,12 @@ def plant_platform(
     mass = sum(m for m, _, _ in bodies)
     # A sum of (3,) arrays: numpy's stubs type ``sum`` of arrays as ``ndarray | int``.
     centre = cast(FloatArray, sum(m * c for m, c, _ in bodies) / mass)
-    inertia = sum(
-        I + m * (np.dot(c - centre, c - centre) * np.eye(3) - np.outer(c - centre, c - centre))
-        for m, c, I in bodies
+    inertia = np.sum(
+        [
+            I + m * (np.dot(c - centre, c - centre) * np.eye(3) - np.outer(c - centre, c - centre))
+            for m, c, I in bodies
+        ],
+        axis=0,
     )
     return replace(
         platform,

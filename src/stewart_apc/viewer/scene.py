@@ -210,7 +210,8 @@ def _half_extent(geometry: mg.Geometry) -> FloatArray:
     """Half the sides of the box about a meshcat primitive, in its own frame (a cylinder
     along y)."""
     if isinstance(geometry, mg.Box):
-        return 0.5 * np.asarray(geometry.lengths, dtype=float)
+        lengths: FloatArray = np.asarray(geometry.lengths, dtype=float)
+        return 0.5 * lengths
     if isinstance(geometry, mg.Cylinder):
         radius = max(geometry.radiusTop, geometry.radiusBottom)
         return np.array([radius, 0.5 * geometry.height, radius])
@@ -249,9 +250,8 @@ def _readout_anchor(low: FloatArray, high: FloatArray) -> FloatArray:
     """Upper left of the view: up and to the left of the camera's line of sight."""
     left = np.cross([0.0, 0.0, 1.0], -CAMERA_DIRECTION)
     centre = 0.5 * (low + high)
-    return np.array([centre[0], centre[1], low[2] + 0.9 * (high[2] - low[2])]) + 0.55 * _size(
-        low, high
-    ) * left / np.linalg.norm(left)
+    above = np.array([centre[0], centre[1], low[2] + 0.9 * (high[2] - low[2])])
+    return np.asarray(above + 0.55 * _size(low, high) * left / np.linalg.norm(left), dtype=float)
 
 
 def _animation(

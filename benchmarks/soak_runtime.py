@@ -4,12 +4,13 @@ Runs the hold case and every load case of Section 5 at the paper's speed and at 
 ``--minutes`` (default 10) at 100 Hz and ``--fast-minutes`` (default 2) at 1 kHz, with two
 spinning interpreters beside it (started and stopped here). Reports per run: ticks,
 overruns, p99 and max lateness, ticks below f_bt, sign changes of the redundant preload,
-oscillation detections, the lowest leg force, and the time the hypervisor stole from the
-machine's cores meanwhile. First, beside the same neighbours, it measures the machine's
-floor: an empty loop sleeping to the same clock at the same priority, whose lateness no
-tick can beat. The whole default soak takes about 13 x 12 minutes; ``--cases
-hold,shear-x`` and smaller ``--minutes`` cut it down, ``--minutes 0`` or
-``--fast-minutes 0`` leaves a rate out, and ``--jsonl`` keeps each row as it is measured.
+oscillation detections, the lowest leg force, the time the hypervisor stole from the
+machine's cores meanwhile, and the CPU the runtime and the simulated rig took (cores).
+First, beside the same neighbours, it measures the machine's floor: an empty loop
+sleeping to the same clock at the same priority, whose lateness no tick can beat. The
+whole default soak takes about 13 x 12 minutes; ``--cases hold,shear-x`` and smaller
+``--minutes`` cut it down, ``--minutes 0`` or ``--fast-minutes 0`` leaves a rate out, and
+``--jsonl`` keeps each row as it is measured.
 
     python benchmarks/soak_runtime.py --json
     python benchmarks/soak_runtime.py --minutes 1 --fast-minutes 0.5 --cases hold,shear-x
@@ -80,8 +81,9 @@ def main() -> int:
         for floor in floors:
             print("floor: " + " | ".join(str(floor[k]) for k in keys))
         keys = ["case", "speed", "rate_hz", "ticks", "overruns", "late_us_p99", "late_us_max",
-                "steal_ms", "ticks_below_threshold", "preload_sign_changes",
-                "oscillation_detections", "min_leg_force_N", "outcome"]  # fmt: skip
+                "steal_ms", "runtime_cores", "rig_cores", "ticks_below_threshold",
+                "preload_sign_changes", "oscillation_detections", "min_leg_force_N",
+                "outcome"]  # fmt: skip
         print(" | ".join(keys))
         for row in rows:
             print(" | ".join(str(row[k]) for k in keys))

@@ -67,3 +67,31 @@ def test_the_simulated_rig_keeps_its_start_up_heap_out_of_the_collector():
         simulated.close()
     assert heap["frozen"] > 50_000, heap
     assert heap["collected"] < 0.1 * heap["frozen"], heap
+
+
+@pytest.mark.timeout(60)
+def test_the_simulated_devices_take_no_part_of_the_real_time_budget():
+    """Real-time beside a real-time loop, the devices' threads and the loop's asked for
+    more than one CPU at 1 kHz, and the kernel stopped whichever CPU ran over its budget
+    for about 50 ms: the device stalls that ended soak runs. Read back from the kernel for
+    every thread of the running rig process: none is real-time, and the devices' threads
+    have the highest ordinary priority."""
+    rig = rig_from_dict(RIG, "rigs/sim.toml")
+    assert rig.realtime_priority > 0
+    simulated = SimulatedRig(simulation_spec(rig))
+    try:
+        process = simulated.state()["process"]
+        threads = {}
+        for task in Path(f"/proc/{process['pid']}/task").iterdir():
+            stat = (task / "stat").read_text()
+            fields = stat[stat.rindex(")") + 2 :].split()
+            threads[int(task.name)] = (int(fields[38]), int(fields[16]))  # policy, nice
+    finally:
+        simulated.close()
+    assert all(policy == 0 for policy, _ in threads.values()), threads
+    if process["scheduling"] == "nice -20":
+        # the main thread, the controller, the EPOS2's and the load cell's
+        assert sum(nice == -20 for _, nice in threads.values()) >= 4, threads
+    else:
+        assert process["scheduling"].startswith("nice -20 refused"), process
+    assert process["cpu_s"] > 0, process

@@ -7,12 +7,18 @@ streams the environment's wrench with the AMTI cell's noise. Everything couples 
 the platform pose, so it lives in one process. The controller's "enabled" output is wired
 to the EPOS2's interlock input when the EPOS2's driver table names one, so the drive stops
 when the controller disables itself.
+
+The devices stand for hardware with processors of its own, so their threads run at the
+highest ordinary priority and not real-time: on this machine they would otherwise take
+part of the real-time budget the kernel leaves the runtime's loop (see
+:mod:`stewart_apc.runtime.realtime`).
 """
 
 from __future__ import annotations
 
 import gc
 import json
+import os
 import threading
 from typing import Any
 
@@ -23,7 +29,7 @@ from stewart_apc.control.redundant_leg import RedundantLegParams, leg_parameters
 from stewart_apc.model.environment import StiffEnvironment
 from stewart_apc.model.kinematics import leg_geometry
 from stewart_apc.model.platform_files import load_platform
-from stewart_apc.runtime.realtime import request_realtime
+from stewart_apc.runtime.realtime import request_device_priority
 from stewart_apc_drivers.epos2.rs232_peer import Rs232Peer
 from stewart_apc_drivers.epos2.simulated_drive import SimulatedEpos2
 from stewart_apc_drivers.hexapod.simulator import HexapodSimulator
@@ -36,12 +42,17 @@ class Peers:
     """The simulated devices of one rig and the commands that reach them."""
 
     def __init__(self, spec: dict[str, Any]):
-        # The devices it stands for run on their own hardware: give their threads the
-        # loop's footing (asked before they start, so they inherit it).
-        self.realtime = request_realtime(spec.get("realtime_priority", 0), lock_memory=False)
+        # Asked before the devices' threads start, so they inherit it. Real-time, they and
+        # the loop asked for 1.3-1.5 cores at 1 kHz, and whichever CPU ran more than 95 %
+        # of them in a second stopped them all for about 50 ms: the stalls that ended soak
+        # runs on a silent load cell or a stale EPOS2 state.
+        self.scheduling = request_device_priority(spec.get("device_nice", 0))
         platform = load_platform(spec["platform"])
         environment = StiffEnvironment.from_edge(platform, list(spec["stiffness"]))
-        table = dict(spec["params"], preload_limits=tuple(spec["params"]["preload_limits"]))
+        table: dict[str, Any] = {
+            **spec["params"],
+            "preload_limits": tuple(spec["params"]["preload_limits"]),
+        }
         params = leg_parameters(platform, RedundantLegParams(**table))
         leg = RedundantLegActuator(params, spec["initial_preload"])
         home_length = float(leg_geometry(platform, platform.home).lengths[0, 6])
@@ -135,9 +146,16 @@ class Peers:
 
     def state(self) -> dict[str, Any]:
         """What the devices themselves report: the EPOS2's statusword and velocity
-        demand, the controller's state and counters; and the process's ``heap``: the
+        demand, the controller's state and counters; and the ``process``: its id, the
+        CPU time it has used, how its threads are scheduled, and the ``heap``: the
         objects frozen out of the collector and those it still visits."""
+        times = os.times()
         return {
+            "process": {
+                "pid": os.getpid(),
+                "cpu_s": times.user + times.system,
+                "scheduling": self.scheduling.detail,
+            },
             "heap": {"frozen": gc.get_freeze_count(), "collected": len(gc.get_objects())},
             "redundant_leg": {
                 "statusword": self.epos2.statusword,

@@ -25,6 +25,7 @@ from stewart_apc_drivers.hexapod.keyfile import write_key_file
 from stewart_apc_drivers.loadcell.driver import calibration_matrix
 
 START_TIMEOUT = 60.0  # s; a spawned interpreter imports numpy, scipy and pinocchio
+DEVICE_NICE = -20  # the simulated devices' niceness beside a real-time loop (the highest)
 
 
 class SimulatedRig:
@@ -130,7 +131,8 @@ def simulation_spec(rig: Rig, seed: int | None = None) -> dict[str, Any]:
         "encoder_counts": int(epos2["encoder_counts"]),
         "node_id": int(epos2.get("node_id", 1)),
         "interlock_input": epos2.get("interlock_input"),
-        "realtime_priority": rig.realtime_priority,
+        # the highest ordinary priority for the devices when the loop runs real-time
+        "device_nice": DEVICE_NICE if rig.realtime_priority else 0,
         "layout": dict(load_cell.get("layout", {})),
         "calibration": calibration_matrix(load_cell, "drivers.load_cell").tolist(),
     }

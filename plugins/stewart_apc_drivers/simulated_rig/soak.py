@@ -3,7 +3,9 @@
 :func:`busy_neighbours` starts CPU-bound processes (plain interpreters spinning) and stops
 them; :func:`soak` runs one case of a rig file through :func:`run` against a freshly
 started simulated rig and returns the figures a soak table reports, with the time the
-hypervisor took the machine's cores away meanwhile (:func:`steal_ms`).
+hypervisor took the machine's cores away meanwhile (:func:`steal_ms`) and the CPU the
+runtime and the simulated rig took, in cores: the runtime's threads are real-time and
+must fit the kernel's real-time budget (:mod:`stewart_apc.runtime.realtime`).
 :func:`machine_floor` is the baseline a soak's lateness is read against: a loop that does
 nothing but sleep to the same clock at the same priority, beside the same neighbours.
 Used by ``benchmarks/soak_runtime.py`` and by the suite's one-minute soak.
@@ -104,8 +106,12 @@ def soak(
     stolen = steal_ms()
     with tempfile.TemporaryDirectory(prefix="stewart-apc-soak-") as directory:
         try:
+            rig_cpu = simulated.state()["process"]["cpu_s"]
+            cpu, wall = time.process_time(), time.perf_counter()
             summary = run(simulated.connect(rig), duration, Path(directory) / "soak.csv")
+            cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
             devices = simulated.state()
+            rig_cpu = devices["process"]["cpu_s"] - rig_cpu
         finally:
             simulated.close()
     after = steal_ms()
@@ -132,5 +138,8 @@ def soak(
         "devices_disabled": not devices["redundant_leg"]["operation_enabled"]
         and devices["hexapod"]["state"] in ("DISABLED", "FAULT"),
         "realtime": summary.realtime.get("policy", ""),
+        # CPU per second of run, in cores: the runtime (real-time) and the simulated rig
+        "runtime_cores": round(cpu / wall, 2),
+        "rig_cores": round(rig_cpu / wall, 2),
         "steal_ms": None if stolen is None or after is None else round(after - stolen),
     }

@@ -8,9 +8,9 @@ oscillation detections, the lowest leg force, the time the hypervisor stole from
 machine's cores meanwhile, and the CPU the runtime and the simulated rig took (cores).
 First, beside the same neighbours, it measures the machine's floor: an empty loop
 sleeping to the same clock at the same priority, whose lateness no tick can beat. The
-whole default soak takes about 13 x 12 minutes; ``--cases hold,shear-x`` and smaller
-``--minutes`` cut it down, ``--minutes 0`` or ``--fast-minutes 0`` leaves a rate out, and
-``--jsonl`` keeps each row as it is measured.
+whole default soak takes about 13 x 12 minutes; ``--cases hold,shear-x``, ``--speeds 10``
+and smaller ``--minutes`` cut it down, ``--minutes 0`` or ``--fast-minutes 0`` leaves a
+rate out, and ``--jsonl`` keeps each row as it is measured.
 
     python benchmarks/soak_runtime.py --json
     python benchmarks/soak_runtime.py --minutes 1 --fast-minutes 0.5 --cases hold,shear-x
@@ -39,6 +39,8 @@ def main() -> int:
     parser.add_argument("--minutes", type=float, default=10.0, help="each run at 100 Hz")
     parser.add_argument("--fast-minutes", type=float, default=2.0, help="each run at 1 kHz")
     parser.add_argument("--cases", default="hold," + ",".join(EXPERIMENT_CASES))
+    parser.add_argument("--speeds", default="1,10",
+                        help="multiples of the paper's speed for the load cases")  # fmt: skip
     parser.add_argument("--busy", type=int, default=2, help="busy processes beside it")
     parser.add_argument("--floor-seconds", type=float, default=20.0,
                         help="the empty loop's time at each rate (0: not measured)")  # fmt: skip
@@ -48,10 +50,11 @@ def main() -> int:
     data = tomllib.loads(Path(args.config).read_text())
     rates = [(rate, minutes) for rate, minutes in ((100.0, args.minutes),
              (1000.0, args.fast_minutes)) if minutes > 0]  # fmt: skip
+    speeds = tuple(float(speed) for speed in args.speeds.split(","))
     plan = [
         (case, speed, rate, minutes * 60)
         for case in args.cases.split(",")
-        for speed in ((1.0,) if case == "hold" else (1.0, 10.0))
+        for speed in ((1.0,) if case == "hold" else speeds)
         for rate, minutes in rates
     ]
     priority = rig_from_dict(data, args.config).realtime_priority or 1

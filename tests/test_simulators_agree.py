@@ -15,8 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from stewart_apc_drivers.simulated_rig.experiment_rig import experiment_rig, hold_case
-from stewart_apc_drivers.simulated_rig.twin_runs import LEGS, compare, patient_sensors
+from stewart_apc_drivers.simulated_rig.twin_runs import LEGS, compare, patient_sensors, tick_numbers
 
 from stewart_apc.dynamics import make_model
 from stewart_apc.errors import InputError
@@ -61,6 +63,30 @@ def preload_map() -> np.ndarray:
     known = plant_platform(load_platform(PLATFORM), "apc", 0.0)
     zero = np.zeros((1, 6))
     return make_model("static", known).affine(known.home[None], zero, zero, zero).B[0, :, 0]
+
+
+@given(
+    first=st.integers(0, 10**6),
+    steps=st.lists(st.integers(1, 4), min_size=1, max_size=60),
+    late=st.lists(st.floats(0.0, 2.5), min_size=61, max_size=61),
+    compute=st.lists(st.floats(0.0, 0.9), min_size=61, max_size=61),
+)
+def test_logged_ticks_keep_their_deadlines_place_across_skipped_ticks(first, steps, late, compute):
+    """Rows logged at deadline ``k * period`` plus their lateness and compute time (in
+    periods; a tick late by more than a period makes the loop skip the deadlines it missed:
+    a step of more than one) are numbered by their deadlines, from the first."""
+    period = 0.01
+    numbers = np.cumsum([first, *steps])
+    rows = [
+        {
+            # as the tick log writes them
+            "t_s": f"{(k + late[i] + compute[i]) * period + 2e-6:.6f}",
+            "late_us": f"{late[i] * period * 1e6:.1f}",
+            "compute_us": f"{compute[i] * period * 1e6:.1f}",
+        }
+        for i, k in enumerate(numbers)
+    ]
+    assert tick_numbers(rows, period).tolist() == (numbers - first).tolist()
 
 
 def test_twin_rig_takes_the_experiments_controller_and_limits():
@@ -111,7 +137,11 @@ def test_load_case_commands_the_same_preload_trajectory(hold, shear):
     # Independent noise on each side: the difference of two draws, twice over for the
     # legs' and the controller simulator's different lags.
     assert command.rms_diff <= 2.0 * np.hypot(noise.std_rig, noise.std_experiment)
-    assert abs(command.lag_s) <= 2 * SETTINGS.tick
+    # Two runs of the experiment alone, differing only in the noise's seed, put the best
+    # correlation 0-2 ticks apart (66 pairs of 12 seeds). Against the rig it was 0-3 ticks
+    # in most runs and 5-9 in some (docs/simulators.md, "Time"): the bound is what the
+    # redundant leg's path trails by, which a late trajectory would exceed.
+    assert abs(command.lag_s) <= 0.15
     assert command.correlation >= 0.95
 
 

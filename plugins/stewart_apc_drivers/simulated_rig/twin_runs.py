@@ -3,8 +3,9 @@ how far their traces agree (docs/simulators.md).
 
 :func:`experiment_traces` runs ``simulate_experiment`` (the compiled plant, simulated time);
 :func:`rig_traces` runs the runtime against a freshly started simulated rig (separate
-processes, real time) and reads its tick log. Both give the same traces on the rig's tick
-grid ``t = k / rate``: the commanded preload, the measured preload and legs 1-6's forces.
+processes, real time) and reads its tick log, placing each logged tick at its deadline
+(:func:`tick_numbers`). Both give the same traces on the rig's tick grid ``t = k / rate``:
+the commanded preload, the measured preload and legs 1-6's forces.
 :func:`agreement` compares two traces.
 """
 
@@ -19,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from stewart_apc.arrays import FloatArray
+from stewart_apc.arrays import FloatArray, IntArray
 from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.trajectories import LoadCase
 from stewart_apc.runtime.loop import run
@@ -139,8 +140,22 @@ def rig_traces(
             simulated.close()
         with open(log, newline="") as f:
             rows = [row for row in csv.DictReader(f) if row["phase"] == "run"]
-    traces = {name: np.array([float(row[name]) for row in rows]) for name in TRACES}
+    ticks = tick_numbers(rows, 1.0 / rig.rate_hz)
+    grid = np.arange(ticks[-1] + 1)
+    traces = {name: np.interp(grid, ticks, [float(row[name]) for row in rows]) for name in TRACES}
     return traces, summary.as_json()
+
+
+def tick_numbers(rows: list[dict[str, str]], period: float) -> IntArray:
+    """Each logged tick's number counted from the first row's, from its deadline: the time
+    it was logged less its lateness and its compute time. A tick the loop skipped (an
+    overrun) leaves a gap in the numbers, so the ticks after it keep their place on the
+    grid ``t = k / rate`` instead of moving one period earlier."""
+    deadline = np.array(
+        [float(r["t_s"]) - 1e-6 * (float(r["late_us"]) + float(r["compute_us"])) for r in rows]
+    )
+    numbers: IntArray = np.round(deadline / period).astype(np.intp)
+    return numbers - numbers[0]
 
 
 def compare(

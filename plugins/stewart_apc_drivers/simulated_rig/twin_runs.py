@@ -155,7 +155,8 @@ def tick_numbers(rows: list[dict[str, str]], period: float) -> IntArray:
         [float(r["t_s"]) - 1e-6 * (float(r["late_us"]) + float(r["compute_us"])) for r in rows]
     )
     numbers: IntArray = np.round(deadline / period).astype(np.intp)
-    return numbers - numbers[0]
+    counted: IntArray = numbers - numbers[0]
+    return counted
 
 
 def compare(

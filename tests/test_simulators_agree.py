@@ -138,8 +138,8 @@ def test_load_case_commands_the_same_preload_trajectory(hold, shear):
     # legs' and the controller simulator's different lags.
     assert command.rms_diff <= 2.0 * np.hypot(noise.std_rig, noise.std_experiment)
     # Two runs of the experiment alone, differing only in the noise's seed, put the best
-    # correlation 0-2 ticks apart (66 pairs of 12 seeds). Against the rig it was 0-3 ticks
-    # in most runs and 5-9 in some (docs/simulators.md, "Time"): the bound is what the
+    # correlation 0-2 ticks apart (66 pairs of 12 seeds). Against the rig it was 1-3 ticks
+    # in 11 of 15 runs and 4-9 in the others (docs/simulators.md, "Time"): the bound is what the
     # redundant leg's path trails by, which a late trajectory would exceed.
     assert abs(command.lag_s) <= 0.15
     assert command.correlation >= 0.95

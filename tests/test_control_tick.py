@@ -5,6 +5,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy import signal
 
 from stewart_apc.control.control_tick import (
@@ -12,7 +14,9 @@ from stewart_apc.control.control_tick import (
     Desired,
     Measurement,
     WrenchLowPass,
+    butterworth_low_pass,
     condition_preload,
+    steady_state,
 )
 from stewart_apc.control.redundant_leg import RIG_TABLE_5, leg_parameters
 from stewart_apc.dynamics import make_model
@@ -40,6 +44,15 @@ def test_wrench_low_pass_is_the_butterworth_filter_started_at_steady_state(order
     for j in range(6):
         expected, _ = signal.lfilter(b, a, wrench[:, j], zi=zi * wrench[0, j])
         np.testing.assert_allclose(out[:, j], expected, atol=1e-12)
+
+
+@given(order=st.sampled_from([1, 2]), cutoff=st.floats(1e-4, 0.4999))
+def test_the_written_out_design_is_scipys_butterworth(order, cutoff):
+    b, a = butterworth_low_pass(order, cutoff)
+    b_ref, a_ref = signal.butter(order, 2.0 * cutoff)
+    np.testing.assert_allclose(b, b_ref, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(a, a_ref, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(steady_state(b, a), signal.lfilter_zi(b_ref, a_ref), atol=1e-9)
 
 
 @pytest.mark.parametrize("order", [1, 2])

@@ -24,6 +24,7 @@ from stewart_apc.control.loop_analysis import (
     loop_margins,
     loop_model,
     runtime_loop_margins,
+    runtime_loop_stable,
 )
 from stewart_apc.control.python_control import python_control_margins
 from stewart_apc.control.redundant_leg import RIG_TABLE_5, TABLE_5, TABLE_6, leg_parameters
@@ -301,6 +302,20 @@ def test_old_rig_defaults_are_unstable_at_the_worst_phase_and_marginal_at_the_be
     )
     assert best.stable and best.phase_margin_deg < 15.0 and best.gain_margin_db < 1.5
     assert 9.0 < best.gain_crossover_hz < 11.0  # the 10 Hz the rig showed
+
+
+@pytest.mark.parametrize("table", [TABLE_5, RIG_TABLE_5], ids=["paper", "rig"])
+def test_a_runs_start_calls_the_loop_stable_exactly_when_its_margins_do(table):
+    """The poles alone (what a run checks before it starts) against the full margins,
+    over position gains from well inside to well past the stability limit."""
+    params = leg_parameters(PLATFORM, table)
+    verdicts = []
+    for gain, scale in ((0.5, 2.0), (5.0, 1.0), (30.0, 1.0), (60.0, 2.0)):
+        margins = runtime_loop_margins(PLATFORM, params, 100.0, gain, 100.0, delay_scale=scale)
+        stable = runtime_loop_stable(PLATFORM, params, 100.0, gain, 100.0, delay_scale=scale)
+        assert stable == margins.stable, (gain, margins.describe())
+        verdicts.append(stable)
+    assert verdicts[0] and not verdicts[-1]  # both verdicts are exercised
 
 
 def test_paper_table_5_cannot_reach_6_db_at_twice_the_delay_with_any_position_gain():

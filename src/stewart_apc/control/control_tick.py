@@ -27,7 +27,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import signal
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.control.force_control import ForceController
@@ -147,14 +146,40 @@ def ballscrew_velocity(
     return min(max(velocity, -limit), limit)
 
 
+def butterworth_low_pass(order: int, cutoff: float) -> tuple[list[float], list[float]]:
+    """Numerator and denominator of the digital Butterworth low-pass of ``order`` 1 or 2
+    whose -3 dB point is at ``cutoff`` times the sampling rate: the analogue prototype
+    ``1 / (s + 1)`` or ``1 / (s^2 + sqrt(2) s + 1)`` at the prewarped cutoff
+    ``K = tan(pi cutoff)``, mapped by the bilinear transform; unit gain at DC."""
+    k = math.tan(math.pi * cutoff)
+    if order == 1:
+        gain = k / (1.0 + k)
+        return [gain, gain], [1.0, (k - 1.0) / (k + 1.0)]
+    norm = 1.0 / (1.0 + math.sqrt(2.0) * k + k * k)
+    gain = k * k * norm
+    return (
+        [gain, 2.0 * gain, gain],
+        [1.0, 2.0 * (k * k - 1.0) * norm, (1.0 - math.sqrt(2.0) * k + k * k) * norm],
+    )
+
+
+def steady_state(b: list[float], a: list[float]) -> list[float]:
+    """The transposed direct form II state of a unit-DC-gain filter that has seen a unit
+    input for ever (``scipy.signal.lfilter_zi``'s): state ``i`` holds
+    ``sum_{j > i} (b_j - a_j)``, since input and output are both 1."""
+    terms = [bj - aj for bj, aj in zip(b, a, strict=True)]
+    return [sum(terms[i + 1 :]) for i in range(len(terms) - 1)]
+
+
 class WrenchLowPass:
     """Butterworth low-pass of ``order`` 1 or 2 with a ``cutoff_hz`` -3 dB point, on each
     wrench component at the tick rate.
 
-    ``scipy.signal.butter`` designs it by the bilinear transform with the cutoff prewarped,
-    run here in transposed direct form II. The first sample starts it at steady state, so
-    the first tick sees the wrench as measured instead of a step from zero. At DC it delays
-    the wrench by ``1 / (2 pi f_c)`` (order 1) or ``sqrt(2) / (2 pi f_c)`` (order 2); for
+    Designed by the bilinear transform with the cutoff prewarped (``scipy.signal.butter``'s
+    design, written out for the two orders: :func:`butterworth_low_pass`), run in
+    transposed direct form II. The first sample starts it at steady state, so the first
+    tick sees the wrench as measured instead of a step from zero. At DC it delays the
+    wrench by ``1 / (2 pi f_c)`` (order 1) or ``sqrt(2) / (2 pi f_c)`` (order 2); for
     uniform noise of a ``+-n`` band it leaves about ``n sqrt(f_c / f_Nyquist)``.
     """
 
@@ -174,15 +199,14 @@ class WrenchLowPass:
                 cutoff_hz,
                 f"must lie in (0, {nyquist:g}) Hz (the tick's Nyquist)",
             )
-        b, a = signal.butter(order, cutoff_hz, fs=1.0 / tick)
-        self.b, self.a = b.tolist(), a.tolist()
+        self.b, self.a = butterworth_low_pass(order, cutoff_hz * tick)
         self.state: list[FloatArray] | None = None
 
     def __call__(self, wrench: FloatArray) -> FloatArray:
         """One sample in, one filtered sample out."""
         b, a = self.b, self.a
         if self.state is None:
-            self.state = [z * wrench for z in signal.lfilter_zi(b, a).tolist()]
+            self.state = [z * wrench for z in steady_state(b, a)]
         state = self.state
         out = b[0] * wrench + state[0]
         last = len(state) - 1

@@ -43,7 +43,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from stewart_apc.arrays import ComplexArray, FloatArray
 from stewart_apc.control.force_control import ForceController
@@ -342,7 +341,7 @@ def crossover_margins(model: LoopModel, points: int = _GRID) -> StabilityMargins
     crossings = []  # (K at which the Nyquist curve meets -1/K, frequency)
     imag = loop.imag
     for i in np.flatnonzero(np.sign(imag[:-1]) != np.sign(imag[1:])):
-        f = brentq(lambda x: at(x).imag, freqs[i], freqs[i + 1], xtol=1e-12)
+        f = _root(lambda x: at(x).imag, freqs[i], freqs[i + 1], xtol=1e-12)
         value = at(f)
         if value.real < 0.0:
             crossings.append((-1.0 / value.real, f))
@@ -395,20 +394,50 @@ def runtime_loop_margins(
     not enter the linear loop, its safe margin sizes the rate limit (see
     :meth:`LoopMargins.rate_limit` with ``platform.limits.margin``).
     """
+    tick, delays = _runtime_delays(
+        platform, rate_hz, cycle_hz, command_delay, position_delay, preload_delay, delay_scale
+    )
+    return loop_margins(params, tick, position_gain, **delays)
+
+
+def runtime_loop_stable(
+    platform: Platform,
+    params: RedundantLegParams,
+    rate_hz: float,
+    position_gain: float,
+    cycle_hz: float,
+    *,
+    delay_scale: float = 1.0,
+) -> bool:
+    """Whether :func:`runtime_loop_margins` would call the loop stable, from its poles
+    alone: what a run's start needs, without the margins' frequency sweeps."""
+    tick, delays = _runtime_delays(
+        platform, rate_hz, cycle_hz, None, 0.0, TELEMETRY_AGE, delay_scale
+    )
+    return _radius(loop_model(params, tick, position_gain, **delays)) < 1.0
+
+
+def _runtime_delays(
+    platform: Platform,
+    rate_hz: float,
+    cycle_hz: float,
+    command_delay: float | None,
+    position_delay: float,
+    preload_delay: float,
+    delay_scale: float,
+) -> tuple[float, dict[str, float]]:
+    """The tick and the delays :func:`runtime_loop_margins` analyses."""
     _check("rate_hz", rate_hz, positive=True)
     _check("cycle_hz", cycle_hz, positive=True)
     _check("delay_scale", delay_scale, positive=True)
     if not isinstance(platform, Platform):
         raise InputError("platform", platform, "must be a Platform")
     command = 2.0 / cycle_hz if command_delay is None else command_delay
-    return loop_margins(
-        params,
-        1.0 / rate_hz,
-        position_gain,
-        command_delay=command * delay_scale,
-        position_delay=position_delay * delay_scale,
-        preload_delay=preload_delay * delay_scale,
-    )
+    return 1.0 / rate_hz, {
+        "command_delay": command * delay_scale,
+        "position_delay": position_delay * delay_scale,
+        "preload_delay": preload_delay * delay_scale,
+    }
 
 
 def _held_input(
@@ -475,7 +504,7 @@ def _gain_crossovers(
     magnitude = np.abs(loop) - 1.0
     out = []
     for i in np.flatnonzero(np.sign(magnitude[:-1]) != np.sign(magnitude[1:])):
-        f = brentq(gap, freqs[i], freqs[i + 1], xtol=1e-12)
+        f = _root(gap, freqs[i], freqs[i + 1], xtol=1e-12)
         out.append((f, (math.pi + float(np.angle(model.loop_gain(f)[0]))) % (2.0 * math.pi)))
     return out
 
@@ -499,6 +528,15 @@ def _ticks_to_instability(model: LoopModel, shift: int) -> float:
         ),
         default=math.inf,
     )
+
+
+def _root(f: Callable[[float], float], lo: float, hi: float, xtol: float) -> float:
+    """The root of ``f`` bracketed by ``lo`` and ``hi`` (Brent's method). scipy.optimize
+    is imported here, not with the module: it takes a third of a second, and a run's start
+    needs only the loop's poles (:func:`runtime_loop_stable`)."""
+    from scipy.optimize import brentq
+
+    return float(brentq(f, lo, hi, xtol=xtol))
 
 
 def _radius(model: LoopModel) -> float:
@@ -537,7 +575,7 @@ def _delay_margin(
         found = []
         for k, s in enumerate(fractions):
             if _radius(build(float(s))) >= 1.0:  # unstable within the first tick of extra delay
-                return brentq(lambda d: _radius(build(d)) - 1.0, fractions[k - 1], s, xtol=1e-7)
+                return _root(lambda d: _radius(build(d)) - 1.0, fractions[k - 1], s, xtol=1e-7)
             found.append(ticks(float(s)))
         if not math.isfinite(min(found)):
             return _MAX_DELAY_MARGIN
@@ -545,12 +583,12 @@ def _delay_margin(
         first = next(k for k, g in enumerate(found) if g <= q)
         if first == 0:
             return min(q * tick, _MAX_DELAY_MARGIN)
-        s = brentq(lambda d: ticks(d) - q, fractions[first - 1], fractions[first], xtol=1e-7)
+        s = _root(lambda d: ticks(d) - q, fractions[first - 1], fractions[first], xtol=1e-7)
         return min(q * tick + s, _MAX_DELAY_MARGIN)
     grid = np.linspace(0.0, -command_delay, 33)
     for lo, hi in itertools.pairwise(grid):
         if _radius(build(hi)) < 1.0:
-            return brentq(lambda d: _radius(build(d)) - 1.0, hi, lo, xtol=1e-7)
+            return _root(lambda d: _radius(build(d)) - 1.0, hi, lo, xtol=1e-7)
     return -math.inf
 
 

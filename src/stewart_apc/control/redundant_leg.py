@@ -45,7 +45,6 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from numba import njit
-from scipy.linalg import expm
 
 from stewart_apc.arrays import FloatArray
 from stewart_apc.errors import InputError
@@ -319,6 +318,10 @@ class RedundantLegPlant:
             )
         self.params = params
         self.dt = float(dt)
+        # scipy.linalg is imported here, not with the module: the runtime imports these
+        # parameters at its start, and only the simulated plant needs the exponential.
+        from scipy.linalg import expm
+
         a, b = redundant_leg_matrices(params)
         block = np.zeros((7, 7))
         block[:4, :4] = a * dt

@@ -73,9 +73,13 @@ def rig_loop_margins(rig: Rig, delay_scale: float = 1.0) -> LoopMargins:
 
 def check_loop_stable(rig: Rig) -> None:
     """Refuse gains whose redundant-leg loop the loop model calls unstable at the measured
-    delay (docs/loop-analysis.md): such a loop oscillates the preload into backlash."""
-    margins = rig_loop_margins(rig)
-    if not margins.stable:
+    delay (docs/loop-analysis.md): such a loop oscillates the preload into backlash. The
+    poles decide; the margins are computed only to say why."""
+    from stewart_apc.control.loop_analysis import runtime_loop_stable
+
+    cycle_hz = leg_settings(rig).cycle_hz
+    if not runtime_loop_stable(rig.platform, rig.params, rig.rate_hz, rig.position_gain, cycle_hz):
+        margins = rig_loop_margins(rig)
         raise InputError(
             "force_control.position_gain",
             rig.position_gain,

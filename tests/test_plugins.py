@@ -6,6 +6,7 @@ entry, which is how an installed wheel looks to ``importlib.metadata``: they are
 this process only, and nothing is installed into the environment.
 """
 
+import shutil
 import subprocess
 import sys
 from decimal import Decimal
@@ -121,6 +122,16 @@ def test_an_unknown_name_lists_the_installed_ones(site):
         load_plugin(GROUP, "sprocket", "machine.widget")
     assert caught.value.field == "machine.widget"
     assert caught.value.reason == "unknown widget; installed: cog, gear"
+
+
+def test_a_distribution_installed_or_removed_after_a_look_is_seen_at_the_next(site):
+    # The groups are read once per state of the path: installing into a folder already on
+    # it, or removing from it, is a new state.
+    assert plugin_names(GROUP) == []
+    distribution(site, "apc-widgets", GROUP, {"gear": "fractions:Fraction"})
+    assert plugin_names(GROUP) == ["gear"]
+    shutil.rmtree(site / "apc_widgets-1.0.dist-info")
+    assert plugin_names(GROUP) == []
 
 
 def test_an_entry_point_of_the_wrong_kind_is_refused(site):

@@ -7,25 +7,58 @@ distributions, it is listed with each and refused when loaded, with an :class:`I
 naming the distributions, since neither can be said to win. Listing imports no plugin, and
 this module imports only the standard library and :mod:`stewart_apc.errors`, so the CLI can
 list what is installed without importing a solver.
+
+Reading a group means reading the metadata of every installed distribution (some 6 ms for
+two hundred), and a strategy or model is looked up each time one is built, so the groups
+are read once per state of the import path: the entries of ``sys.path`` with the
+modification time of each, which changes when a distribution is installed into or removed
+from one (the same test :mod:`importlib.metadata` applies to its own directory listings).
 """
 
 from __future__ import annotations
 
+import functools
+import os
+import sys
 from importlib.metadata import EntryPoint, entry_points
 from typing import Any
 
 from stewart_apc.errors import InputError, missing_module
 
+# A few states of the path are live at once (a test that prepends a folder, then drops it).
+_PATH_STATES_KEPT = 16
+
+PathState = tuple[tuple[str, int | None], ...]
+
 
 def plugin_entry_points(group: str) -> dict[str, tuple[EntryPoint, ...]]:
     """Every name declared in ``group``, sorted, with its entry points: one per distinct
     target, so more than one means several distributions claim the name."""
+    return dict(_declared(group, _path_state()))
+
+
+def _path_state() -> PathState:
+    """Each ``sys.path`` entry (the empty one is the working folder) with its modification
+    time, ``None`` for one that is not a folder or file on disk."""
+    state: list[tuple[str, int | None]] = []
+    for entry in sys.path:
+        where = os.path.abspath(entry or ".") if isinstance(entry, str) else str(entry)
+        try:
+            state.append((where, os.stat(where).st_mtime_ns))
+        except (OSError, ValueError):
+            state.append((where, None))
+    return tuple(state)
+
+
+@functools.lru_cache(maxsize=_PATH_STATES_KEPT)
+def _declared(group: str, path_state: PathState) -> tuple[tuple[str, tuple[EntryPoint, ...]], ...]:
+    """:func:`plugin_entry_points` read from the metadata, for one ``path_state``."""
     found: dict[str, list[EntryPoint]] = {}
     for point in entry_points(group=group):
         same_name = found.setdefault(point.name, [])
         if all(other.value != point.value for other in same_name):
             same_name.append(point)
-    return {name: tuple(found[name]) for name in sorted(found)}
+    return tuple((name, tuple(found[name])) for name in sorted(found))
 
 
 def plugin_names(group: str) -> list[str]:

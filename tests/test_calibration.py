@@ -61,8 +61,10 @@ def calibration():
 
 @pytest.mark.slow
 def test_calibration_reproduces_its_own_residuals(platform, calibration):
-    with process_pool(2) as pool:
-        ours, residuals = reproduce(calibration, platform, pool)
+    # In this process: a pool's workers would each import the simulation and load (on a
+    # fresh clone, compile) its kernels, doubling the runs' own CPU; the pool is the slow
+    # no-backlash test's.
+    ours, residuals = reproduce(calibration, platform)
     np.testing.assert_allclose(residuals, calibration.residuals, atol=REPRODUCE_TOLERANCE)
     np.testing.assert_allclose(np.log(ours / paper_apc()), residuals, atol=1e-9)
 

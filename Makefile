@@ -13,11 +13,16 @@ FAST := not (realtime or soak or notebook or browser or slow)
 
 # constraints.txt holds the versions the suite last passed with (a lock of the test venv).
 # uv installs them (a third of pip's time: it fetches and unpacks in parallel); pip is
-# there too, for what users type.
+# there too, for what users type. The venv and the checkout are compiled to bytecode once
+# here: where PYTHONDONTWRITEBYTECODE is set (as in many containers) no process writes a
+# .pyc, and every one the suite starts (workers, notebook kernels, CLI runs, the runtime)
+# would otherwise compile SciPy, matplotlib and the package from source again, about a
+# second of CPU each.
 $(STAMP): pyproject.toml setup.py constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet -c constraints.txt uv
-	$(BIN)/uv pip install --quiet --python $(BIN)/python -c constraints.txt -e '.[test]'
+	$(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -c constraints.txt -e '.[test]'
+	$(BIN)/python -m compileall -q -j 0 src plugins
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -17,28 +17,34 @@ from tools.equations import (
 )
 
 
-def test_the_index_is_current():
-    assert DOC.read_text() == render(implementations()), (
+@pytest.fixture(scope="module")
+def found():
+    """The ``:implements:`` lines, read once: each read parses every module of the tree."""
+    return tuple(implementations())
+
+
+def test_the_index_is_current(found):
+    assert DOC.read_text() == render(list(found)), (
         "docs/equations.md is stale: run python tools/equations.py"
     )
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("number", sorted(EQUATIONS))
-def test_each_equation_has_exactly_one_implementation(number):
-    found = [i.name for i in implementations() if (i.kind, i.number) == ("Eq", number)]
-    assert len(found) == 1, f"Eq. {number}: {found or 'no implementation'}"
+def test_each_equation_has_exactly_one_implementation(found, number):
+    named = [i.name for i in found if (i.kind, i.number) == ("Eq", number)]
+    assert len(named) == 1, f"Eq. {number}: {named or 'no implementation'}"
 
 
-def test_each_table_is_held_once_in_code_or_in_the_preset_data():
-    tables = [i for i in implementations() if i.kind == "Table"]
+def test_each_table_is_held_once_in_code_or_in_the_preset_data(found):
+    tables = [i for i in found if i.kind == "Table"]
     assert {i.number for i in tables} == set(TABLES)
     in_code = [i.number for i in tables if not i.path.endswith(".toml")]
     assert len(in_code) == len(set(in_code))
 
 
-def test_every_named_implementation_exists():
-    for impl in implementations():
+def test_every_named_implementation_exists(found):
+    for impl in found:
         if impl.path.endswith(".toml"):
             assert (ROOT / impl.path).is_file()
             continue

@@ -82,21 +82,31 @@ def test_design_command_writes_the_front_the_design_and_the_view(tmp_path):
     assert "meshcat" in (tmp_path / "view-m1.html").read_text()
 
 
+BAD_BASE = ["--workspace", "designs/paper-workspace.toml", "--loads", "designs/paper-loads.toml"]
+
+
 @pytest.mark.parametrize(
     ("argv", "expected"),
     [
         (["--legs", "4"], "--legs = '4'"),
         (["--legs", "3..1"], "must not run backwards"),
         (["--workspace", "designs/missing.toml"], "--workspace = 'designs/missing.toml'"),
-        (["--scheduler", "localhost:1"], "expected tcp://host:port"),
         (["--weights", "a,b"], "--weights"),
     ],
 )
-def test_bad_design_input_is_one_line_naming_it(argv, expected):
-    base = ["--workspace", "designs/paper-workspace.toml", "--loads", "designs/paper-loads.toml"]
-    done = cli(*base, *argv, "--workers", "0")
+def test_bad_design_input_is_one_line_naming_it(argv, expected, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    assert main(["design", *BAD_BASE, *argv, "--workers", "0"]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and len(err.splitlines()) == 1, err
+
+
+def test_a_scheduler_that_is_no_address_is_one_line_from_the_process():
+    # In a process of its own: distributed logs to the stderr it was set up with, which
+    # a capture in this process would not see.
+    done = cli(*BAD_BASE, "--scheduler", "localhost:1", "--workers", "0")
     assert done.returncode == 2
-    assert expected in done.stderr and len(done.stderr.splitlines()) == 1
+    assert "expected tcp://host:port" in done.stderr and len(done.stderr.splitlines()) == 1
 
 
 def answers(address: str, security: Security | None = None) -> bool:

@@ -293,7 +293,8 @@ def test_every_command_as_a_process(command):
 
 
 def test_demo_as_a_process(tmp_path):
-    done = cli("demo", "--out", str(tmp_path))
+    # the lowest resolution it offers: the figures are checked for being written
+    done = cli("demo", "--out", str(tmp_path), "--dpi", "50")
     assert done.returncode == 0, done.stderr
     assert "Table 3" in done.stdout
     assert {"fig9.png", "fig10.png", "fig12.png", "fig16.png"} <= {

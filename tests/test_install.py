@@ -4,8 +4,8 @@ from a folder outside the checkout, first without any extra and then with the ex
 rig and the screenshot need.
 
 Where the suite's venv has uv (``make`` installs it), uv builds the isolated build
-environments and installs the wheel, from the packages ``make`` already fetched; the
-wheel and its metadata are the ones pip would install.
+environments and installs the wheel, from the packages ``make`` already fetched, into a
+venv made without pip; the wheel and its metadata are the ones pip would install.
 
 One session fixture plays the user's session and keeps what each command printed; each
 test judges one command. The installed commands must print what the checkout prints, the
@@ -15,6 +15,8 @@ must say which, in one line.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import re
@@ -30,6 +32,7 @@ from pathlib import Path
 import pytest
 import tomli_w
 
+from stewart_apc.cli import main
 from tests.helpers import patient
 
 # One worker builds and installs once: the tests share the session fixture.
@@ -44,7 +47,7 @@ BASE = {
     "version": ["--version"],
     "efficiency": ["efficiency", "--platform", "paper-upper", "--table", "--json"],
     "solve": ["solve", "--platform", "paper-inner", "--wrench", "200,0,0,0,0,0", "--json"],
-    "simulate": ["simulate", "experiment", "--duration-scale", "0.05", "--json"],
+    "simulate": ["simulate", "experiment", "--duration-scale", "0.005", "--json"],
     "view html": ["view", "--preload", "300", "--html", "view.html"],
     "run without rig": ["run", "--check"],
     "screenshot without extra": ["view", "--screenshot", "early.png"],
@@ -79,6 +82,14 @@ class Session:
 def run(argv: list[str], cwd: Path, env: dict[str, str]) -> Done:
     done = subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
     return Done(done.returncode, done.stdout, done.stderr)
+
+
+def in_process(argv: list[str]) -> Done:
+    """The checkout's own CLI (the suite's editable install) run in this process."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(argv)
+    return Done(code, out.getvalue(), err.getvalue())
 
 
 def source_copy(folder: Path) -> Path:
@@ -118,9 +129,14 @@ def session(tmp_path_factory) -> Session:
     (wheel,) = out.glob("*.whl")
     (sdist,) = out.glob("*.tar.gz")
     venv = tmp_path_factory.mktemp("venv")
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
+    without_pip = ["--without-pip"] if uv.exists() else []
+    subprocess.run([sys.executable, "-m", "venv", *without_pip, str(venv)], check=True, timeout=300)
     away = tmp_path_factory.mktemp("away")
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    # A user's venv holds bytecode (pip compiles at install); uv installs none, so the
+    # session's interpreters write it, where PYTHONDONTWRITEBYTECODE would have each of
+    # them compile SciPy's and numba's sources again.
+    unset = ("PYTHONPATH", "VIRTUAL_ENV", "PYTHONDONTWRITEBYTECODE")
+    env = {k: v for k, v in os.environ.items() if k not in unset}
     env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env['PATH']}"
     python = str(venv / "bin" / "python")
     if uv.exists():
@@ -147,9 +163,7 @@ def session(tmp_path_factory) -> Session:
     (away / "patient.toml").write_text(tomli_w.dumps(patient(template)))
     done |= {name: run([command, *argv], away, env) for name, argv in WITH_EXTRAS.items()}
     for name in SAME_AS_CHECKOUT:
-        done[f"{name} in the checkout"] = run(
-            [str(Path(sys.executable).parent / "stewart-apc"), *BASE[name]], ROOT, dict(os.environ)
-        )
+        done[f"{name} in the checkout"] = in_process(BASE[name])
     return Session({"wheel": wheel, "sdist": sdist}, venv, away, done, where.out.strip())
 
 

@@ -3,8 +3,8 @@ sane output; --help and strategies start without the heavy libraries.
 
 The choices are read from the parser itself (every option with ``choices``, the platform
 presets, the installed strategies), so that a choice added later is covered without a
-change here. Most runs are in process, one interpreter for all; every subcommand also runs
-once as a real process.
+change here. Most runs are in process, one interpreter for all; every subcommand run here
+also runs once as a real process, and every command's --help in one fresh interpreter.
 """
 
 import argparse
@@ -302,13 +302,6 @@ def test_demo_as_a_process(tmp_path):
     }
 
 
-@pytest.mark.parametrize("command", sorted(ELSEWHERE | {""}))
-def test_help_of_every_command_as_a_process(command):
-    done = cli(*command.split(), "--help")
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.startswith(f"usage: stewart-apc {command}".rstrip())
-
-
 def test_version():
     from importlib.metadata import version
 
@@ -317,22 +310,28 @@ def test_version():
 
 
 def test_help_and_strategies_import_nothing_heavy():
-    """One fresh interpreter: --help, strategies, and every command's --help."""
+    """One fresh interpreter: --help, strategies, and every command's --help, each help
+    starting with its command's usage line."""
     helps = [[*c.split(), "--help"] for c in COMMANDS]
     code = f"""
 import contextlib, io, json, sys
 from stewart_apc.cli import main
 heavy = {HEAVY!r}
-found = {{}}
+found, printed = {{}}, {{}}
 for argv in [["--help"], ["strategies"], ["strategies", "--json"], *{helps!r}]:
-    with contextlib.redirect_stdout(io.StringIO()):
+    with contextlib.redirect_stdout(io.StringIO()) as out:
         assert main(argv) == 0, argv
     found[" ".join(argv)] = sorted(
         m for m in sys.modules if any(m == h or m.startswith(h + ".") for h in heavy)
     )
-print(json.dumps(found))
+    printed[" ".join(argv)] = out.getvalue()
+print(json.dumps([found, printed]))
 """
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    loaded = {argv: mods for argv, mods in json.loads(done.stdout).items() if mods}
+    found, printed = json.loads(done.stdout)
+    loaded = {argv: mods for argv, mods in found.items() if mods}
     assert loaded == {}
+    for command in ["", *COMMANDS]:
+        usage = f"usage: stewart-apc {command}".rstrip()
+        assert printed[f"{command} --help".lstrip()].startswith(usage), command

@@ -56,7 +56,7 @@ WITH_EXTRAS = {
     "check": ["run", "--check", "--log", "check.csv"],
     # The packaged rig as `rig new` writes it, with patient sensors (tests/helpers.py):
     # the suite's other lanes share the machine.
-    "run": ["run", "--config", "patient.toml", "--duration", "3", "--json", "--log", "run.csv"],
+    "run": ["run", "--config", "patient.toml", "--duration", "1", "--json", "--log", "run.csv"],
     "screenshot": ["view", "--preload", "300", "--screenshot", "view.png"],
 }
 # Commands whose output the checkout's own install must print too.

@@ -129,7 +129,8 @@ def test_it_passes_the_conformance_suite_in_its_authors_project(installed, tmp_p
 
 
 def test_the_projects_strategy_tests_pass_with_it_installed(installed):
-    # The tests that go over every installed strategy: the registry and every CLI choice.
+    # The tests that go over every installed strategy: the registry, the listing and
+    # every CLI choice of it (a choice naming a first-party strategy is run here already).
     done = run(
         [
             "-m",
@@ -140,7 +141,7 @@ def test_the_projects_strategy_tests_pass_with_it_installed(installed):
             "tests/test_preload_problem.py",
             "tests/test_cli_smoke.py",
             "-k",
-            f"registered or {NAME} or strategies or light_names",
+            f"registered or {NAME} or (strategies and not compare) or light_names",
         ],
         installed,
     )

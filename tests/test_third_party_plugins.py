@@ -28,28 +28,37 @@ NAME, DISTRIBUTION = "centred", "apc-centred"
 MODULE = '''
 """The preload that keeps every leg furthest inside the safe zone of Eq. 18."""
 
-import math
 import time
+from functools import partial
 
+import highspy
 import numpy as np
-from scipy.optimize import linprog
 
-from stewart_apc.preload import Status, Strategy, least_violating_preload, safe_margin
+from stewart_apc.preload import Status, Strategy, least_violating_preload, quiet_highs, safe_margin
 
 
-def solve_lp(program):
-    """A LinearProgram of the core through scipy's HiGHS; None when infeasible."""
-    bounds = [
-        (None if math.isinf(lo) else lo, None if math.isinf(hi) else hi)
-        for lo, hi in zip(program.lower, program.upper)
-    ]
-    result = linprog(program.cost, A_ub=program.rows, b_ub=program.rhs, bounds=bounds)
-    return result.x if result.status == 0 else None
+def solve_lp(highs, program):
+    """A LinearProgram of the core, its rows dense, through HiGHS; None when infeasible."""
+    highs.clearModel()
+    n, k = len(program.cost), len(program.rows)
+    lower = np.maximum(program.lower, -highs.inf)
+    highs.addCols(n, program.cost, lower, np.minimum(program.upper, highs.inf), 0, [], [], [])
+    starts = np.arange(0, n * k, n, dtype=np.int32)
+    columns = np.tile(np.arange(n, dtype=np.int32), k)
+    rows = np.ravel(program.rows)
+    highs.addRows(k, np.full(k, -highs.inf), program.rhs, n * k, starts, columns, rows)
+    highs.run()
+    if highs.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return None
+    return np.array(highs.getSolution().col_value)
 
 
 class CentredPreload(Strategy):
     name = "centred"
     summary = "the preload keeping every leg furthest inside the safe zone (an LP, any m)"
+
+    def __init__(self):
+        self.highs = quiet_highs()
 
     def solve(self, problem):
         started = time.perf_counter()
@@ -66,7 +75,8 @@ class CentredPreload(Strategy):
         return problem.solution(x, status, self.name, started)
 
     def centre(self, problem, window):
-        return least_violating_preload(problem, window, solve_lp) * problem.limits.max_force
+        solve = partial(solve_lp, self.highs)
+        return least_violating_preload(problem, window, solve) * problem.limits.max_force
 '''
 
 # What the README's plugin section tells an author to write.

@@ -17,12 +17,17 @@ FAST := not (realtime or soak or notebook or browser or slow)
 # here: where PYTHONDONTWRITEBYTECODE is set (as in many containers) no process writes a
 # .pyc, and every one the suite starts (workers, notebook kernels, CLI runs, the runtime)
 # would otherwise compile SciPy, matplotlib and the package from source again, about a
-# second of CPU each.
+# second of CPU each. Two short simulations then compile the numba kernels (the experiment's
+# ballscrews, the models, the strategies) into numba's cache beside their sources, once
+# and in one process (about 20 CPU-s), rather than in each of the suite's first processes
+# at once (about 65 CPU-s on two cores).
 $(STAMP): pyproject.toml setup.py constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet -c constraints.txt uv
 	$(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -c constraints.txt -e '.[test]'
 	$(BIN)/python -m compileall -q -j 0 src plugins
+	$(BIN)/stewart-apc simulate experiment --duration-scale 0.005 --json > /dev/null
+	$(BIN)/stewart-apc simulate optimisation --model rigid --strategy qp --json > /dev/null
 	touch $(STAMP)
 
 demo: $(STAMP)

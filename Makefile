@@ -4,9 +4,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-# pytest-xdist workers: the real-time lane takes two (its tests in two groups, each one
-# at a time, mostly waiting on real time: tests/conftest.py), the other lanes share the rest.
-WORKERS ?= 4
+# pytest-xdist workers: the real-time lane takes one (its tests in one group, one at a
+# time, mostly waiting on real time), the other lanes share the rest.
+WORKERS ?= 3
 FAST := not (realtime or soak or notebook or browser or slow)
 
 .PHONY: demo test test-fast lint bench clean browser loopback-multicast notebooks docs

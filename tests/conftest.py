@@ -4,11 +4,10 @@ Lanes are markers (registered in pyproject.toml): ``realtime`` runs the runtime 
 simulated rig in real time, ``soak`` does so beside busy neighbour processes, ``notebook``
 executes a notebook, ``browser`` drives headless Chromium, ``slow`` takes more than a few
 seconds of CPU. ``make test`` runs every lane under pytest-xdist, with the ``realtime``
-and ``soak`` tests in two groups, each on one worker and one test at a time: so at most
-two real-time runs share the machine, and the soak's busy neighbours never meet the tune,
-whose identification they would bias (the tune and the soak share a group). The two
-groups mostly wait on real time, so ``make test`` gives them two workers of their own
-beside the two that share the CPU-bound lanes. ``make test-fast`` leaves out every lane
+and ``soak`` tests in one group (one worker, one at a time), so that no two real-time runs
+and no busy neighbours of a soak share the machine with each other (two groups side by
+side ran no faster on two cores, where the suite is bound by CPU, and two of four full
+runs then failed on a starved simulated device); ``make test-fast`` leaves out every lane
 but the plain one.
 
 Hypothesis: the ``ci`` profile (what ``make test`` loads) is derandomised, so a red run is
@@ -24,15 +23,7 @@ from hypothesis import HealthCheck, settings
 
 from stewart_apc.model.platform_files import load_platform
 
-#: The real-time groups, by test module; a module not named here is in the second.
-REALTIME_GROUPS = {
-    "test_tune_rig": "realtime-a",
-    "test_soak": "realtime-a",
-    "test_preflight": "realtime-a",
-    "test_run_output": "realtime-a",
-    "test_simulators_agree": "realtime-a",
-    "test_view_browser": "realtime-a",
-}
+REALTIME_GROUP = "realtime"
 
 settings.register_profile(
     "ci", derandomize=True, deadline=None, suppress_health_check=[HealthCheck.too_slow]
@@ -44,8 +35,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
 def pytest_collection_modifyitems(items):
     for item in items:
         if item.get_closest_marker("realtime") or item.get_closest_marker("soak"):
-            group = REALTIME_GROUPS.get(item.module.__name__.rsplit(".", 1)[-1], "realtime-b")
-            item.add_marker(pytest.mark.xdist_group(group))
+            item.add_marker(pytest.mark.xdist_group(REALTIME_GROUP))
 
 
 @pytest.fixture(scope="session", params=["paper-upper", "paper-inner"])

@@ -49,6 +49,8 @@ from stewart_apc.timeseries import LogMeta
 
 if TYPE_CHECKING:
     from stewart_apc.control.loop_analysis import LoopMargins
+    from stewart_apc.control.redundant_leg import RedundantLegParams
+    from stewart_apc.model.description import Platform
 
 SWITCH_INTERVAL = 0.0005  # s; the default 5 ms lets a busy thread delay a tick by as much
 MAX_DURATION = 7 * 24 * 3600.0  # s; longer is a typo (the log would fill any disk first)
@@ -65,10 +67,13 @@ def rig_loop_margins(rig: Rig, delay_scale: float = 1.0) -> LoopMargins:
     delay (docs/loop-analysis.md)."""
     from stewart_apc.control.loop_analysis import runtime_loop_margins
 
-    return runtime_loop_margins(
-        rig.platform, rig.params, rig.rate_hz, rig.position_gain, leg_settings(rig).cycle_hz,
-        delay_scale=delay_scale,
-    )  # fmt: skip
+    return runtime_loop_margins(*_loop_of(rig), delay_scale=delay_scale)
+
+
+def _loop_of(rig: Rig) -> tuple[Platform, RedundantLegParams, float, float, float]:
+    """The rig's platform, leg parameters, rate, position gain and drive cycle, as the
+    loop analysis takes them."""
+    return rig.platform, rig.params, rig.rate_hz, rig.position_gain, leg_settings(rig).cycle_hz
 
 
 def check_loop_stable(rig: Rig) -> None:
@@ -77,8 +82,7 @@ def check_loop_stable(rig: Rig) -> None:
     poles decide; the margins are computed only to say why."""
     from stewart_apc.control.loop_analysis import runtime_loop_stable
 
-    cycle_hz = leg_settings(rig).cycle_hz
-    if not runtime_loop_stable(rig.platform, rig.params, rig.rate_hz, rig.position_gain, cycle_hz):
+    if not runtime_loop_stable(*_loop_of(rig)):
         margins = rig_loop_margins(rig)
         raise InputError(
             "force_control.position_gain",

@@ -3,13 +3,14 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+KERNELS := $(VENV)/.kernels
 
 # pytest-xdist workers: the real-time lane takes one (its tests in one group, one at a
 # time, mostly waiting on real time), the other lanes share the rest.
 WORKERS ?= 3
 FAST := not (realtime or soak or notebook or browser or slow)
 
-.PHONY: demo test test-fast lint bench clean browser loopback-multicast notebooks docs
+.PHONY: demo test test-fast typecheck lint bench clean browser loopback-multicast notebooks docs
 
 # constraints.txt holds the versions the suite last passed with (a lock of the test venv).
 # uv installs them (a third of pip's time: it fetches and unpacks in parallel); pip is
@@ -17,18 +18,23 @@ FAST := not (realtime or soak or notebook or browser or slow)
 # here: where PYTHONDONTWRITEBYTECODE is set (as in many containers) no process writes a
 # .pyc, and every one the suite starts (workers, notebook kernels, CLI runs, the runtime)
 # would otherwise compile SciPy, matplotlib and the package from source again, about a
-# second of CPU each. Two short simulations then compile the numba kernels (the experiment's
-# ballscrews, the models, the strategies) into numba's cache beside their sources, once
-# and in one process (about 20 CPU-s), rather than in each of the suite's first processes
-# at once (about 65 CPU-s on two cores).
+# second of CPU each.
 $(STAMP): pyproject.toml setup.py constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet -c constraints.txt uv
 	$(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -c constraints.txt -e '.[test]'
 	$(BIN)/python -m compileall -q -j 0 src plugins
-	$(BIN)/stewart-apc simulate experiment --duration-scale 0.005 --json > /dev/null
-	$(BIN)/stewart-apc simulate optimisation --model rigid --strategy qp --json > /dev/null
 	touch $(STAMP)
+
+# Two short simulations compile the numba kernels (the experiment's ballscrews, the models,
+# the strategies) into numba's cache beside their sources, once (about 20 CPU-s), rather
+# than in each of the suite's first processes at once (about 65 CPU-s on two cores). Each
+# is one thread, so they run side by side, and beside mypy under `make test`.
+$(KERNELS): $(STAMP)
+	$(BIN)/stewart-apc simulate experiment --duration-scale 0.005 --json > /dev/null & job=$$!; \
+	$(BIN)/stewart-apc simulate optimisation --model rigid --strategy qp --json > /dev/null \
+	&& wait $$job
+	touch $@
 
 demo: $(STAMP)
 	$(BIN)/stewart-apc demo --out out
@@ -49,15 +55,19 @@ loopback-multicast:
 		echo "note: 239.255.0.0/16 is not routed over lo (needs root); the CANopen tests across processes are skipped"
 
 # Every lane; what CI runs.
+# mypy is one thread too: it runs beside the kernels' compilation.
 test: $(STAMP) browser loopback-multicast
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports
-	$(BIN)/mypy
+	@$(MAKE) --no-print-directory -j 2 typecheck $(KERNELS)
 	HYPOTHESIS_PROFILE=ci $(BIN)/pytest -q -n $(WORKERS) --dist loadgroup
 
 # The edit loop: no real-time, soak, notebook, browser or slow tests.
-test-fast: $(STAMP)
+test-fast: $(KERNELS)
 	$(BIN)/pytest -q -n 2 -m "$(FAST)"
+
+typecheck: $(STAMP)
+	$(BIN)/mypy
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -71,11 +71,22 @@ def realtime_budget() -> float | None:
 
 
 def request_realtime(priority: int, lock_memory: bool) -> RealtimeReport:
-    """Ask for SCHED_FIFO at ``priority`` (0: do not ask) and, if ``lock_memory``, lock it."""
+    """Ask for SCHED_FIFO at ``priority`` (0: do not ask) and, if ``lock_memory``, lock it.
+
+    The memory is locked first: ``mlockall`` faults in every page the process maps (tens
+    of milliseconds for the runtime, most of a second in a larger process), work that
+    would otherwise run at real-time priority, ahead of every ordinary thread."""
     notes: list[str] = []
     if not hasattr(os, "sched_setscheduler"):
         return RealtimeReport("SCHED_OTHER", 0, False, "not supported on this system")
     previous = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    locked, lock_note = False, ""
+    if lock_memory:
+        libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+        if libc.mlockall(MCL_CURRENT | MCL_FUTURE) == 0:
+            locked = True
+        else:
+            lock_note = f"mlockall refused: {os.strerror(ctypes.get_errno())}"
     policy, got = "SCHED_OTHER", 0
     if priority:
         try:
@@ -85,13 +96,8 @@ def request_realtime(priority: int, lock_memory: bool) -> RealtimeReport:
             notes.append(f"SCHED_FIFO refused: {error.strerror}")
     else:
         notes.append("not requested")
-    locked = False
-    if lock_memory:
-        libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
-        if libc.mlockall(MCL_CURRENT | MCL_FUTURE) == 0:
-            locked = True
-        else:
-            notes.append(f"mlockall refused: {os.strerror(ctypes.get_errno())}")
+    if lock_note:
+        notes.append(lock_note)
     return RealtimeReport(policy, got, locked, "; ".join(notes), previous, realtime_budget())
 
 

@@ -8,15 +8,17 @@ change on every run and a few megabytes of inlined viewer pages, and a committed
 cannot be checked against the code that made it, while this test re-executes every cell.
 """
 
+import contextlib
+import io
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import nbformat
 import pytest
 from nbclient import NotebookClient
+
+from stewart_apc.cli import main
+from tests.third_party import DISTRIBUTION, NAME, install
 
 pytestmark = pytest.mark.notebook
 
@@ -39,14 +41,12 @@ def check_distribution_efficiency(s):
 
 def cli_table_3(platform: str) -> dict[str, str]:
     """The lowest |ratio| column of `stewart-apc efficiency --platform ... --table`, by axis."""
-    out = subprocess.run(
-        [sys.executable, "-m", "stewart_apc", "efficiency", "--platform", platform, "--table"],
-        capture_output=True,
-        text=True,
-        check=True,
-        env={**os.environ, "COLUMNS": "120", "PYTHONIOENCODING": "utf-8"},
-    ).stdout
-    rows = [line.strip("│ ").split("│") for line in out.splitlines() if line.startswith("│")]
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(["efficiency", "--platform", platform, "--table"]) == 0
+    rows = [
+        line.strip("│ ").split("│") for line in out.getvalue().splitlines() if line.startswith("│")
+    ]
     return {cells[0].strip(): cells[-1].strip() for cells in rows}
 
 
@@ -136,7 +136,11 @@ def closing_summary(nb) -> dict:
 
 @pytest.mark.timeout(3 * CELL_TIMEOUT_S)
 @pytest.mark.parametrize("path", PATHS, ids=[p.stem for p in PATHS])
-def test_notebook_runs_and_shows_the_papers_result(path):
+def test_notebook_runs_and_shows_the_papers_result(path, tmp_path, monkeypatch):
+    if path.stem == "02_preload_optimisation":
+        # Its comparison goes over every installed strategy: run it with a third party's
+        # installed beside the project's (the kernel inherits this environment).
+        monkeypatch.setenv("PYTHONPATH", str(install(tmp_path)))
     nb = nbformat.read(path, as_version=4)
     NotebookClient(
         nb,
@@ -146,7 +150,13 @@ def test_notebook_runs_and_shows_the_papers_result(path):
     ).execute()
     errors = [o for c in nb.cells for o in c.get("outputs", []) if o.output_type == "error"]
     assert not errors
-    CHECKS[path.stem](closing_summary(nb))
+    summary = closing_summary(nb)
+    CHECKS[path.stem](summary)
+    if path.stem == "02_preload_optimisation":
+        # The plugin was seen and listed, and the claims stay the project's strategies'.
+        listing = "".join(o.get("text", "") for c in nb.cells for o in c.get("outputs", []))
+        assert DISTRIBUTION in listing
+        assert NAME not in summary["violations"]
 
 
 def test_every_notebook_is_checked_and_committed_without_outputs():

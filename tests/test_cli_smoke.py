@@ -15,11 +15,12 @@ import sys
 
 import pytest
 
-from stewart_apc.cli import build_parser, main
+from stewart_apc.cli import build_parser, demo, main
 from stewart_apc.cli import common as cli_common
 from stewart_apc.cli.strategies import GROUP, installed_strategies, literal_summary
 from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.presets import available_presets
+from stewart_apc.model.trajectories import EXPERIMENT_CASES
 from stewart_apc.preload.registry import available_strategies
 
 pytestmark = pytest.mark.slow
@@ -47,7 +48,7 @@ BASE = {
 # Commands whose runs belong to other tests: the runtime and the simulated rig
 # (test_runtime.py, test_safe_exit.py, test_tune_rig.py), rig templates
 # (test_rig_template.py), the viewer (test_view*.py, a screenshot takes seconds), platform
-# files (test_platform_cli.py), the demo (once, as a process, below), the designer
+# files (test_platform_cli.py), the demo (once, below), the designer
 # (test_design_dask.py: a search and a cluster take seconds).
 ELSEWHERE = {
     "run",
@@ -273,6 +274,21 @@ def test_a_summary_that_is_no_literal_is_not_guessed(tmp_path, monkeypatch):
     assert "computed_summary" not in sys.modules
 
 
+def test_demo_prints_the_tables_and_writes_the_figures(tmp_path, capsys, monkeypatch):
+    # Every section of it at the smoke sizes above: Table 7's thirteen runs at the paper's
+    # speed are four fifths of the demo's time and say nothing more here (their results
+    # are the calibration's tests'). The lowest resolution it offers: the figures are
+    # checked for being written.
+    fast = {name: case.scaled(0.005) for name, case in EXPERIMENT_CASES.items()}
+    monkeypatch.setattr(demo, "EXPERIMENT_CASES", fast)
+    assert main(["demo", "--out", str(tmp_path), "--dpi", "50"]) == 0, capsys.readouterr().err
+    out = capsys.readouterr().out
+    assert "Table 3" in out and "Table 7 predicted" in out
+    assert {"fig9.png", "fig10.png", "fig12.png", "fig16.png", "fig16-no-dead-mass.png"} <= {
+        p.name for p in tmp_path.iterdir()
+    }
+
+
 # -- real processes ----------------------------------------------------------------------
 
 
@@ -290,16 +306,6 @@ def test_every_command_as_a_process(command):
     done = cli(*BASE[command], "--json")
     assert done.returncode == 0, done.stderr
     check_sane(command, finite_json(done.stdout))
-
-
-def test_demo_as_a_process(tmp_path):
-    # the lowest resolution it offers: the figures are checked for being written
-    done = cli("demo", "--out", str(tmp_path), "--dpi", "50")
-    assert done.returncode == 0, done.stderr
-    assert "Table 3" in done.stdout
-    assert {"fig9.png", "fig10.png", "fig12.png", "fig16.png"} <= {
-        p.name for p in tmp_path.iterdir()
-    }
 
 
 def test_version():

@@ -28,6 +28,7 @@ from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
 from meshcat.path import Path
 from numpy.typing import NDArray
+from scipy.spatial import ConvexHull
 
 from stewart_apc.arrays import BoolArray, FloatArray
 from stewart_apc.model.description import Platform
@@ -240,8 +241,12 @@ def _outline(geometry: mg.Geometry) -> FloatArray:
 
 
 def _points(view: ViewModel, placements: dict[Path, FloatArray]) -> FloatArray:
-    """``(K, 3)``: the outlines of everything the scene draws (the bodies, the mounts and
-    the force arrows), in every frame."""
+    """``(K, 3)``: the corners of the convex hull of the outlines of everything the scene
+    draws (the bodies, the mounts and the force arrows), in every frame. What is computed
+    from the points, the box's size and :func:`_camera`'s fit, is a largest value of a
+    linear, convex or linear-fractional function of a point, which a corner of the hull
+    attains: the same camera, from the few dozen corners of a replay's half a million
+    points."""
     shapes = {ROOT.append(f"bodies/{v.name}"): v.geometry for v in view.visuals}
     arrow_parts = {part: mesh.geometry for part, mesh in arrow_meshes((0.0, 0.0, 0.0)).items()}
     placed = []
@@ -249,7 +254,8 @@ def _points(view: ViewModel, placements: dict[Path, FloatArray]) -> FloatArray:
         local = _outline(shapes.get(path) or arrow_parts[path.entries[-1]])
         placed.append(np.einsum("nij,cj->nci", M[:, :3, :3], local) + M[:, None, :3, 3])
     points: FloatArray = np.concatenate(placed, axis=1).reshape(-1, 3)
-    return points
+    corners: FloatArray = points[ConvexHull(points).vertices]
+    return corners
 
 
 def _size(points: FloatArray) -> float:

@@ -41,6 +41,7 @@ import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -80,7 +81,7 @@ class LoopModel:
 
     def loop_gain(self, frequency_hz: FloatArray | float) -> ComplexArray:
         """``L(e^{j w T})`` at each frequency (Hz, below the tick's Nyquist frequency)."""
-        return -_frequency_response(self.A, self.b, self.c, self.tick, frequency_hz)
+        return -self._open_loop(frequency_hz)
 
     def closed_loop(self, gain: float = 1.0) -> tuple[FloatArray, FloatArray]:
         """``(A_cl, b_cl)``: ``X[k+1] = A_cl X[k] + b_cl f_7d[k]`` with ``v = gain u_c``."""
@@ -95,8 +96,18 @@ class LoopModel:
 
     def tracking(self, frequency_hz: FloatArray | float) -> ComplexArray:
         """Closed-loop ``f_7 / f_7d`` at the ticks, at each frequency (Hz)."""
+        return self._closed_loop(frequency_hz)
+
+    # A model's responses are factored once: the margins evaluate each at thousands of
+    # frequencies on a grid and then at one frequency at a time while finding a root.
+    @cached_property
+    def _open_loop(self) -> _FrequencyResponse:
+        return _FrequencyResponse.of(self.A, self.b, self.c, self.tick)
+
+    @cached_property
+    def _closed_loop(self) -> _FrequencyResponse:
         a, b = self.closed_loop()
-        return _frequency_response(a, b, self.c_force, self.tick, frequency_hz)
+        return _FrequencyResponse.of(a, b, self.c_force, self.tick)
 
     def response(self, setpoint: FloatArray) -> FloatArray:
         """True preload at each tick for the set-point sequence, from rest (linear, so a
@@ -472,16 +483,44 @@ def _held_response(lag: float, span: float) -> FloatArray:
     return np.array([rise, span - lag * rise])
 
 
-def _frequency_response(
-    a: FloatArray, b: FloatArray, c: FloatArray, tick: float, frequency_hz: FloatArray | float
-) -> ComplexArray:
-    """``c (zI - a)^{-1} b`` at ``z = e^{j 2 pi f T}`` for each frequency ``f`` (Hz)."""
-    f = np.atleast_1d(np.asarray(frequency_hz, float))
-    z = np.exp(2j * np.pi * f * tick)
-    shifted = z[:, None, None] * np.eye(len(a)) - a
-    rhs = np.broadcast_to(b.astype(complex), (len(f), len(b)))[..., None]
-    response: ComplexArray = np.linalg.solve(shifted, rhs)[..., 0] @ c.astype(complex)
-    return response
+@dataclass(frozen=True)
+class _FrequencyResponse:
+    """``c (zI - a)^{-1} b`` at ``z = e^{j 2 pi f T}``, with ``a`` factored once: balanced
+    (``a = S a_s S^-1``, ``S`` diagonal: the loop's states range from metres to newtons)
+    and ``a_s = Q R Q^H`` (complex Schur: ``Q`` unitary, ``R`` upper triangular), so that
+    each frequency is a back substitution through ``zI - R`` (``b`` here is
+    ``Q^H S^-1 b``, ``c`` is ``c S Q``), done for all frequencies at once one state at a
+    time. As accurate as an LU solve of ``zI - a`` at each frequency, at a fraction of
+    its cost."""
+
+    triangular: ComplexArray
+    b: ComplexArray
+    c: ComplexArray
+    tick: float
+
+    @classmethod
+    def of(cls, a: FloatArray, b: FloatArray, c: FloatArray, tick: float) -> _FrequencyResponse:
+        # Imported here, as scipy.optimize is in _root: a run's start needs only poles.
+        from scipy.linalg import matrix_balance, schur
+
+        balanced, (scale, _) = matrix_balance(a, permute=False, separate=True)
+        triangular, q = schur(balanced, output="complex")
+        return cls(triangular, q.conj().T @ (b / scale), (c * scale) @ q, tick)
+
+    def __call__(self, frequency_hz: FloatArray | float) -> ComplexArray:
+        """The response at each frequency (Hz)."""
+        f = np.atleast_1d(np.asarray(frequency_hz, float))
+        z = np.exp(2j * np.pi * f * self.tick)
+        r = self.triangular
+        # Column by column, in elementwise products: OpenBLAS splits a matrix product this
+        # long over the cores, which took three times the CPU of the sums on two busy ones.
+        x = np.repeat(self.b[:, None], len(f), axis=1)
+        response: ComplexArray = np.zeros(len(f), complex)
+        for i in reversed(range(len(r))):
+            x[i] /= z - r[i, i]
+            x[:i] += r[:i, i, None] * x[i]
+            response += self.c[i] * x[i]
+        return response
 
 
 def _loop_on_grid(model: LoopModel, points: int = _GRID) -> tuple[FloatArray, ComplexArray]:

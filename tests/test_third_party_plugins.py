@@ -1,9 +1,10 @@
 """A third party's strategy installed beside the project's breaks none of the project's checks,
 and passes the conformance suite through the two lines the README shows.
 
-The plugin is :mod:`tests.third_party`, put on ``PYTHONPATH`` for every process below (the
-CLI, pytest) and never for the test venv. Notebook 02, whose comparison goes over every
-installed strategy, runs with it installed in ``test_notebooks``.
+The plugin is :mod:`tests.third_party`, put on the import path of the CLI (in this process)
+and of the pytest processes below, and never on the test venv's. Notebook 02, whose
+comparison goes over every installed strategy, runs with it installed in
+``test_notebooks``.
 """
 
 import json
@@ -15,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from stewart_apc.cli import main
 from tests.third_party import DISTRIBUTION, NAME, install
 
 pytestmark = pytest.mark.slow
@@ -52,14 +54,16 @@ def run(args, env, cwd=ROOT, timeout=600):
     )
 
 
-def test_the_cli_lists_it_beside_the_projects_own(installed):
-    done = run(["-m", "stewart_apc", "strategies", "--json"], installed)
-    assert done.returncode == 0, done.stderr
-    listed = {s["name"]: s["distribution"] for s in json.loads(done.stdout)}
+def test_the_cli_lists_it_beside_the_projects_own(installed, monkeypatch, capsys):
+    # In this process, its import path as the processes below have it: the entry points
+    # are read again for a new state of the path (stewart_apc.plugins).
+    for entry in reversed(installed["PYTHONPATH"].split(os.pathsep)):
+        monkeypatch.syspath_prepend(entry)
+    assert main(["strategies", "--json"]) == 0, capsys.readouterr().err
+    listed = {s["name"]: s["distribution"] for s in json.loads(capsys.readouterr().out)}
     assert listed[NAME] == DISTRIBUTION
     assert {"incremental", "interval", "qp", "lp", "predictive"} <= set(listed)
-    table = run(["-m", "stewart_apc", "strategies"], installed)
-    assert table.returncode == 0 and NAME in table.stdout, table.stderr
+    assert main(["strategies"]) == 0 and NAME in capsys.readouterr().out
 
 
 def test_it_passes_the_conformance_suite_in_its_authors_project(installed, tmp_path):

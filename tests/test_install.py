@@ -10,7 +10,9 @@ venv made without pip; the wheel and its metadata are the ones pip would install
 One session fixture plays the user's session and keeps what each command printed; each
 test judges one command. The installed commands must print what the checkout prints, the
 README's Python example must run as written, and a command that needs a missing extra
-must say which, in one line.
+must say which, in one line. The commands that compute run in one interpreter of the
+venv (importing SciPy, Pinocchio and numba once); the script, the exits for a missing
+extra and the rig run as processes of their own.
 """
 
 from __future__ import annotations
@@ -43,12 +45,18 @@ PROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
 DATA = {"urdf": "stewart_apc/data/urdf", "rigs": "stewart_apc/data/rigs"}
 DATA["designs"] = "stewart_apc/data/designs"
 # The commands of the user's session, without any extra, then with rig and screenshot.
-BASE = {
-    "version": ["--version"],
+# The computing ones run in one interpreter of the venv, through the installed CLI's
+# ``main`` (what the ``stewart-apc`` script calls): each in a process of its own imported
+# SciPy, Pinocchio and numba again. The ones whose property is the script itself or a
+# process's exit and stderr run as the command.
+IN_ONE = {
     "efficiency": ["efficiency", "--platform", "paper-upper", "--table", "--json"],
     "solve": ["solve", "--platform", "paper-inner", "--wrench", "200,0,0,0,0,0", "--json"],
     "simulate": ["simulate", "experiment", "--duration-scale", "0.005", "--json"],
     "view html": ["view", "--preload", "300", "--html", "view.html"],
+}
+BASE = {
+    "version": ["--version"],
     "run without rig": ["run", "--check"],
     "screenshot without extra": ["view", "--screenshot", "early.png"],
 }
@@ -90,6 +98,23 @@ def in_process(argv: list[str]) -> Done:
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = main(argv)
     return Done(code, out.getvalue(), err.getvalue())
+
+
+# Run by the venv's interpreter: where it imported the package from, and what each
+# command of its argument (JSON) exited with and printed, run as ``in_process`` runs it.
+IN_ONE_SCRIPT = """
+import contextlib, io, json, sys
+import stewart_apc
+from stewart_apc.cli import main
+
+done = {}
+for name, argv in json.loads(sys.argv[1]).items():
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(argv)
+    done[name] = [code, out.getvalue(), err.getvalue()]
+print(json.dumps([stewart_apc.__file__, done]))
+"""
 
 
 def source_copy(folder: Path) -> Path:
@@ -148,13 +173,12 @@ def session(tmp_path_factory) -> Session:
     assert installed.code == 0, installed.err[-4000:]
     command = str(venv / "bin" / "stewart-apc")
     done = {name: run([command, *argv], away, env) for name, argv in BASE.items()}
+    together = run([python, "-c", IN_ONE_SCRIPT, json.dumps(IN_ONE)], away, env)
+    assert together.code == 0, together.err[-4000:]
+    where, ran = json.loads(together.out)
+    done |= {name: Done(*outcome) for name, outcome in ran.items()}
     (away / "example.py").write_text(readme_example())
-    done["readme"] = run([str(venv / "bin" / "python"), "example.py"], away, env)
-    where = run(
-        [str(venv / "bin" / "python"), "-c", "import stewart_apc; print(stewart_apc.__file__)"],
-        away,
-        env,
-    )
+    done["readme"] = run([python, "example.py"], away, env)
     extras = run([*pip, f"{wheel}[rig,screenshot]"], away, env)
     assert extras.code == 0, extras.err[-4000:]
     written = run([command, "rig", "new", "--simulated", "-o", "template.toml"], away, env)
@@ -163,8 +187,8 @@ def session(tmp_path_factory) -> Session:
     (away / "patient.toml").write_text(tomli_w.dumps(patient(template)))
     done |= {name: run([command, *argv], away, env) for name, argv in WITH_EXTRAS.items()}
     for name in SAME_AS_CHECKOUT:
-        done[f"{name} in the checkout"] = in_process(BASE[name])
-    return Session({"wheel": wheel, "sdist": sdist}, venv, away, done, where.out.strip())
+        done[f"{name} in the checkout"] = in_process(IN_ONE[name])
+    return Session({"wheel": wheel, "sdist": sdist}, venv, away, done, where)
 
 
 def ok(session: Session, name: str) -> Done:

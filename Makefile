@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-KERNELS := $(VENV)/.kernels
+WARM := $(VENV)/.warm
 
 # pytest-xdist workers: the real-time lane takes one (its tests in one group, one at a
 # time, mostly waiting on real time), the other lanes share the rest.
@@ -12,28 +12,35 @@ FAST := not (realtime or soak or notebook or browser or slow)
 
 .PHONY: demo test test-fast typecheck lint bench clean browser loopback-multicast notebooks docs
 
+# Python writes the bytecode of each module it imports, once, as it does wherever nothing
+# says otherwise. Where PYTHONDONTWRITEBYTECODE is set (as in many containers) no process
+# writes a .pyc, and every one the suite starts (workers, notebook kernels, CLI runs, the
+# runtime) would compile SciPy, matplotlib and the package from source again, about a
+# second of CPU each. Compiling the whole venv at install instead took about 27 CPU-s for
+# 2 GB, of which the suite imports under a third.
+unexport PYTHONDONTWRITEBYTECODE
+
 # constraints.txt holds the versions the suite last passed with (a lock of the test venv).
 # uv installs them (a third of pip's time: it fetches and unpacks in parallel); pip is
-# there too, for what users type. The venv and the checkout are compiled to bytecode once
-# here: where PYTHONDONTWRITEBYTECODE is set (as in many containers) no process writes a
-# .pyc, and every one the suite starts (workers, notebook kernels, CLI runs, the runtime)
-# would otherwise compile SciPy, matplotlib and the package from source again, about a
-# second of CPU each.
+# there too, for what users type.
 $(STAMP): pyproject.toml setup.py constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet -c constraints.txt uv
-	$(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -c constraints.txt -e '.[test]'
-	$(BIN)/python -m compileall -q -j 0 src plugins
+	$(BIN)/uv pip install --quiet --python $(BIN)/python -c constraints.txt -e '.[test]'
 	touch $(STAMP)
 
-# Two short simulations compile the numba kernels (the experiment's ballscrews, the models,
-# the strategies) into numba's cache beside their sources, once (about 20 CPU-s), rather
-# than in each of the suite's first processes at once (about 65 CPU-s on two cores). Each
-# is one thread, so they run side by side, and beside mypy under `make test`.
-$(KERNELS): $(STAMP)
-	$(BIN)/stewart-apc simulate experiment --duration-scale 0.005 --json > /dev/null & job=$$!; \
+# The caches the suite's processes read, filled once before they start, rather than by
+# each of its first processes at once: two short simulations compile the numba kernels
+# (the experiment's ballscrews, the models, the strategies) into numba's cache beside
+# their sources (about 20 CPU-s, against about 65 on two cores), and a collection writes
+# the bytecode of what the tests import and pytest's rewritten test modules (about 12
+# CPU-s, against about 40 for three workers). Each is one thread, so they run side by
+# side, and beside mypy under `make test`.
+$(WARM): $(STAMP)
+	$(BIN)/stewart-apc simulate experiment --duration-scale 0.005 --json > /dev/null & sim=$$!; \
+	$(BIN)/pytest --collect-only -q -p no:cacheprovider > /dev/null & tests=$$!; \
 	$(BIN)/stewart-apc simulate optimisation --model rigid --strategy qp --json > /dev/null \
-	&& wait $$job
+	&& wait $$sim && wait $$tests
 	touch $@
 
 demo: $(STAMP)
@@ -55,15 +62,15 @@ loopback-multicast:
 		echo "note: 239.255.0.0/16 is not routed over lo (needs root); the CANopen tests across processes are skipped"
 
 # Every lane; what CI runs.
-# mypy is one thread too: it runs beside the kernels' compilation.
+# mypy is one thread too: it runs beside the caches' filling.
 test: $(STAMP) browser loopback-multicast
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports
-	@$(MAKE) --no-print-directory -j 2 typecheck $(KERNELS)
+	@$(MAKE) --no-print-directory -j 2 typecheck $(WARM)
 	HYPOTHESIS_PROFILE=ci $(BIN)/pytest -q -n $(WORKERS) --dist loadgroup
 
 # The edit loop: no real-time, soak, notebook, browser or slow tests.
-test-fast: $(KERNELS)
+test-fast: $(WARM)
 	$(BIN)/pytest -q -n 2 -m "$(FAST)"
 
 typecheck: $(STAMP)

@@ -59,17 +59,19 @@ def cli(*argv):
     )
 
 
-def test_design_command_writes_the_front_the_design_and_the_view(tmp_path):
-    done = cli(
+def test_design_command_writes_the_front_the_design_and_the_view(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    code = main([
+        "design",
         "--platform", "paper-inner",
         "--workspace", "designs/paper-workspace.toml",
         "--loads", "designs/paper-loads.toml",
         "--maxiter", "3", "--popsize", "3", "--workers", "0",
         "--rank", "paper-inner,paper-upper",
         "--out", str(tmp_path), "--json",
-    )  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    report = json.loads(done.stdout)
+    ])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    report = json.loads(capsys.readouterr().out)
     (design,) = report["designs"]
     assert design["m"] == 1 and design["exact_check"]["poses"] == 13
     ranked = {r["platform"]: r["measure"] for r in report["ranked"]}

@@ -20,7 +20,7 @@ from stewart_apc.cli import common as cli_common
 from stewart_apc.cli.strategies import GROUP, installed_strategies, literal_summary
 from stewart_apc.model.platform_files import load_platform
 from stewart_apc.model.presets import available_presets
-from stewart_apc.model.trajectories import EXPERIMENT_CASES
+from stewart_apc.model.trajectories import EXPERIMENT_CASES, OPTIMISATION_CASES
 from stewart_apc.preload.registry import available_strategies
 
 pytestmark = pytest.mark.slow
@@ -45,6 +45,9 @@ BASE = {
     ],
     "strategies": ["strategies"],
 }
+# Commands without a size of their own: their Section 4.2 cases run ten times faster here,
+# each with its three cycles (301 ticks, not 3001); they run at full size as processes.
+FASTER_CASES = {"compare", "simulate force-control"}
 # Commands whose runs belong to other tests: the runtime and the simulated rig
 # (test_runtime.py, test_safe_exit.py, test_tune_rig.py), rig templates
 # (test_rig_template.py), the viewer (test_view*.py, a screenshot takes seconds), platform
@@ -132,6 +135,18 @@ SEVERAL_LEGS = {
 ONE_LEG_ONLY = {"simulate force-control", "simulate experiment", "simulate threshold"}
 
 
+@pytest.fixture
+def sized(monkeypatch):
+    """``sized(command)``: the load cases at the size this module runs ``command`` at."""
+
+    def size(command: str) -> None:
+        if command in FASTER_CASES:
+            for name, case in OPTIMISATION_CASES.items():
+                monkeypatch.setitem(OPTIMISATION_CASES, name, case.scaled(0.1))
+
+    return size
+
+
 def finite_json(text: str):
     """The JSON, refusing NaN and infinities (which json.loads would take)."""
 
@@ -192,7 +207,8 @@ def test_each_command_offers_choices_that_are_run():
 
 
 @pytest.mark.parametrize(("command", "option", "value"), RUNS, ids=lambda v: str(v))
-def test_every_choice_runs(capsys, command, option, value):
+def test_every_choice_runs(capsys, sized, command, option, value):
+    sized(command)
     argv = [*BASE[command], option, value, "--json"]
     m = load_platform(value).n_redundant if option == "--platform" else 1
     if m > 1 and command in ONE_LEG_ONLY:
@@ -206,7 +222,8 @@ def test_every_choice_runs(capsys, command, option, value):
 
 
 @pytest.mark.parametrize("command", list(BASE))
-def test_every_command_prints_its_table(capsys, command):
+def test_every_command_prints_its_table(capsys, sized, command):
+    sized(command)
     assert main(BASE[command]) == 0
     out = capsys.readouterr().out
     assert len(out.splitlines()) > 3

@@ -19,7 +19,9 @@ import struct
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -34,6 +36,9 @@ from stewart_apc_drivers.hexapod.wire import (
 from stewart_apc_drivers.simulated_rig.commands import query
 
 from stewart_apc.cli import main
+from stewart_apc.config import read_toml
+from stewart_apc.runtime.rig import rig_from_dict
+from stewart_apc.runtime.rig_simulator import rig_simulator
 from stewart_apc.runtime.tick_row import COLUMNS
 from tests.helpers import (
     PATIENT_S,
@@ -63,11 +68,23 @@ def rig_file(directory: Path, **changes) -> Path:
 
 
 class ServedRig:
-    """``stewart-apc simulate rig`` as a process: the devices outlive the runtime."""
+    """The simulated rig served on its own, as ``stewart-apc simulate rig`` serves it: the
+    devices outlive the runtime. In a thread of this process (the simulator plugin's own
+    ``serve``, which that command calls) unless ``process``: a scenario about the rig's
+    process (one that kills it) serves it as the command, in an interpreter of its own."""
 
-    def __init__(self, directory: Path, config: Path):
+    def __init__(self, directory: Path, config: Path, process: bool = False):
         self.connect = directory / "connect.toml"
         self.control = directory / "rig.sock"
+        self.process: subprocess.Popen[str] | None = None
+        self.thread: threading.Thread | None = None
+        self.stop = threading.Event()
+        if process:
+            self.ports = self._start_process(config)
+        else:
+            self.ports = self._start_thread(config)
+
+    def _start_process(self, config: Path) -> dict:
         self.process = subprocess.Popen(
             [*PYTHON, "simulate", "rig", "--config", str(config)]
             + ["--connect", str(self.connect), "--control", str(self.control)],
@@ -76,7 +93,31 @@ class ServedRig:
         )
         line = _readline(self.process.stdout, START)
         assert line, "the simulated rig did not start"
-        self.ports = json.loads(line)["ports"]
+        return json.loads(line)["ports"]
+
+    def _start_thread(self, config: Path) -> dict:
+        data = read_toml(config, "--config", "rig file")
+        rig = rig_from_dict(data, str(config))
+        simulator = rig_simulator(rig)
+        self.thread = threading.Thread(
+            target=simulator.serve,
+            args=(rig, data, self.control, self.connect, self.stop),
+            name="served rig",
+            daemon=True,
+        )
+        self.thread.start()
+        # The control socket answers once the peers listen and the connect file is written
+        # (the plugin writes it before it accepts a command).
+        started = time.monotonic()
+        while True:
+            assert self.thread.is_alive(), "the simulated rig did not start"
+            with contextlib.suppress(OSError):
+                self.state()
+                break
+            assert time.monotonic() - started < START, "the simulated rig did not start"
+            time.sleep(0.01)
+        drivers = tomllib.loads(self.connect.read_text())["drivers"]
+        return {role: table["port"] for role, table in drivers.items()}
 
     def state(self) -> dict:
         return query(self.control, "state")
@@ -93,7 +134,19 @@ class ServedRig:
                 return state, time.monotonic() - started
             time.sleep(0.02)
 
+    def kill(self) -> None:
+        """Kill the rig's process outright, as a crash would."""
+        assert self.process is not None, "only a rig served as a process can be killed"
+        self.process.kill()
+        self.process.wait()
+
     def close(self) -> None:
+        if self.thread is not None:
+            self.stop.set()
+            self.thread.join(10)
+            assert not self.thread.is_alive(), "the simulated rig did not stop"
+            return
+        assert self.process is not None
         if self.process.poll() is None:
             self.process.send_signal(signal.SIGTERM)
             try:
@@ -131,8 +184,8 @@ def workdir():
 def served(workdir):
     rigs: list[ServedRig] = []
 
-    def start(**changes) -> ServedRig:
-        rig = ServedRig(workdir, rig_file(workdir, **changes))
+    def start(process: bool = False, **changes) -> ServedRig:
+        rig = ServedRig(workdir, rig_file(workdir, **changes), process)
         rigs.append(rig)
         return rig
 
@@ -337,11 +390,10 @@ def test_an_epos2_stall_during_the_safe_state_still_ends_disabled(served, workdi
 @pytest.mark.realtime
 def test_a_killed_peer_is_reported_unconfirmed_with_its_own_exit_code(served, workdir):
     # Nobody answers the disable: each drive is retried for its whole disable timeout.
-    rig = served(safe_state__disable_timeout_s=0.5)
+    rig = served(process=True, safe_state__disable_timeout_s=0.5)
     runtime = Runtime(rig.connect, workdir / "log.csv")
     runtime.wait_rows(50)
-    rig.process.kill()
-    rig.process.wait()
+    rig.kill()
     code, summary, err = runtime.finish()
     rows = parse_log(runtime.log)
     report("peer killed", exit=code, outcome=summary["outcome"], rows=len(rows))
@@ -376,12 +428,14 @@ def test_a_full_disk_ends_safe_and_every_logged_row_parses(served, small_disk):
 
 
 @pytest.mark.realtime
-def test_an_unwritable_log_is_bad_input_before_any_drive_is_enabled(served, workdir):
+def test_an_unwritable_log_is_bad_input_before_any_drive_is_enabled(
+    served, workdir, capsys, monkeypatch
+):
     rig = served()
     blocker = workdir / "file"
     blocker.write_text("")
-    runtime = Runtime(rig.connect, blocker / "log.csv")
-    code, _, err = runtime.finish()
+    argv = ("--config", str(rig.connect), "--duration", "1", "--log", str(blocker / "log.csv"))
+    code, err = run_in_process(capsys, monkeypatch, workdir, *argv)
     assert code == 2 and err.count("\n") == 1 and "--log" in err, err
     assert _disabled(rig.state())
 
@@ -436,35 +490,36 @@ def test_absurd_durations_are_refused_before_anything_starts(
     assert not list(workdir.iterdir())  # no log opened
 
 
-def test_a_fifo_rig_file_is_refused_not_waited_on(workdir):
+def test_a_fifo_rig_file_is_refused_not_waited_on(capsys, monkeypatch, workdir):
     fifo = workdir / "rig.toml"
     os.mkfifo(fifo)
-    done = subprocess.run(
-        [*PYTHON, "run", "--config", str(fifo)], capture_output=True, text=True, timeout=START
-    )
-    assert done.returncode == 2 and "not a regular file" in done.stderr, done.stderr
+    code, err = run_in_process(capsys, monkeypatch, workdir, "--config", str(fifo))
+    assert code == 2 and "not a regular file" in err, err
 
 
-def check(rig: ServedRig, workdir: Path) -> subprocess.CompletedProcess:
-    """``stewart-apc run --check`` against the served rig; it must pass."""
-    done = subprocess.run(
-        [*PYTHON, "run", "--check", "--config", str(rig.connect), "--log", str(workdir / "l.csv")],
-        capture_output=True,
-        text=True,
-        timeout=START,
-    )
-    assert done.returncode == 0, done.stderr
-    return done
+#: A rig whose check runs in this process: the check asks for the real-time footing it
+#: reports, and would lock this whole process's memory (mlockall) for the while.
+NO_REALTIME = {"realtime__priority": 0, "realtime__lock_memory": False}
+
+
+def check(rig: ServedRig, workdir: Path, capsys) -> str:
+    """``stewart-apc run --check`` against the served rig, in this process; it must pass.
+    Its stdout."""
+    argv = ["run", "--check", "--config", str(rig.connect), "--log", str(workdir / "l.csv")]
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    return out
 
 
 @pytest.mark.realtime
-def test_check_configures_every_driver_and_enables_none(served, workdir):
-    rig = served()
-    done = check(rig, workdir)
+def test_check_configures_every_driver_and_enables_none(served, workdir, capsys):
+    rig = served(**NO_REALTIME)
+    out = check(rig, workdir, capsys)
     for role in ("hexapod", "redundant_leg", "load_cell"):
-        assert f"drivers.{role}" in done.stdout
-    assert "no drive was enabled" in done.stdout
-    assert "quick-stops on interlock input 1" in done.stdout and "WARNING" not in done.stdout
+        assert f"drivers.{role}" in out
+    assert "no drive was enabled" in out
+    assert "quick-stops on interlock input 1" in out and "WARNING" not in out
     assert _disabled(rig.state())
     assert not (workdir / "l.csv").exists()
 
@@ -479,15 +534,15 @@ def test_an_rs232_drive_nothing_stops_if_the_runtime_dies_runs_only_when_the_rig
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "drivers.redundant_leg.interlock_input = None" in err, err
     assert "nothing stops the drive" in err and "allow_without_interlock = true" in err, err
-    rig = served(**unprotected, drivers__redundant_leg__allow_without_interlock=True)
-    done = check(rig, workdir)
-    assert "WARNING: nothing stops the EPOS2 if the runtime dies" in done.stdout
+    rig = served(**unprotected, **NO_REALTIME, drivers__redundant_leg__allow_without_interlock=True)
+    out = check(rig, workdir, capsys)
+    assert "WARNING: nothing stops the EPOS2 if the runtime dies" in out
 
 
 @pytest.mark.realtime
 def test_forged_datagrams_move_nothing_and_are_counted(served, workdir):
     rig = served()
-    runtime = Runtime(rig.connect, workdir / "log.csv", 4.0)
+    runtime = Runtime(rig.connect, workdir / "log.csv", 2.5)
     runtime.wait_rows(50)
     forger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     with contextlib.closing(forger):
@@ -502,6 +557,7 @@ def test_forged_datagrams_move_nothing_and_are_counted(served, workdir):
         forger.settimeout(0.3)
         with pytest.raises(TimeoutError):
             forger.recvfrom(4096)  # no telemetry for a stranger
+    assert runtime.process.poll() is None, "the run ended before the forgery was over"
     code, summary, err = runtime.finish()
     counters = rig.state()["hexapod"]["counters"]
     rows = parse_log(runtime.log)
@@ -544,7 +600,7 @@ def test_replayed_telemetry_is_dropped_and_counted(served, workdir, tolerance, r
     """A replayed datagram is dropped and counted; more than the rig's
     ``bad_datagram_tolerance`` within its window (1 s) end the run safe."""
     rig = served(drivers__hexapod__bad_datagram_tolerance=tolerance)
-    runtime = Runtime(rig.connect, workdir / "log.csv", 3.0)
+    runtime = Runtime(rig.connect, workdir / "log.csv", 2.0)
     runtime.wait_rows(50)
     rig.inject("hexapod", replay=replays)  # the next telemetry datagrams arrive twice
     code, summary, err = runtime.finish()
@@ -599,7 +655,7 @@ def test_forged_telemetry_from_the_controllers_address_ends_a_run_only_as_a_floo
     and counted (the default bad_datagram_tolerance, 3 in any second), a flood ends the run
     safe, the devices read back disabled."""
     rig = served()
-    runtime = Runtime(rig.connect, workdir / "log.csv", 4.0)
+    runtime = Runtime(rig.connect, workdir / "log.csv", 2.5)
     runtime.wait_rows(50)
     controller = rig.ports["hexapod"]
     legs = tuple(float(parse_log(runtime.log)[-1][f"length_{i}_m"]) for i in range(1, 7))

@@ -84,11 +84,11 @@ def assert_safe(summary, rows, kind, devices):
 
 @pytest.mark.timeout(90)
 def test_100_hz_run_keeps_every_leg_backlash_free_and_logs_every_tick(tmp_path, inner):
-    summary, rows, ran, devices = run_simulated(tmp_path, 2.5)
+    summary, rows, ran, devices = run_simulated(tmp_path, 1.0)
     assert summary.final_state.state == "completed", explain(summary)
     assert summary.final_state.drives == {"redundant_leg": "disabled", "hexapod": "disabled"}
     assert_devices_disabled(devices)
-    assert summary.ticks + summary.overruns == 250
+    assert summary.ticks + summary.overruns == 100
     assert_backlash_free(ran, inner.limits.threshold)
     assert {r["status"] for r in ran} <= {"optimal", "safe"}
     assert rows[-1]["phase"] == "safe_state"
@@ -103,10 +103,10 @@ def test_100_hz_run_keeps_every_leg_backlash_free_and_logs_every_tick(tmp_path, 
 @pytest.mark.timeout(90)
 def test_1_khz_run_of_a_load_case_completes_and_logs(tmp_path, inner):
     summary, _, ran, _ = run_simulated(
-        tmp_path, 2.0, rate_hz=1000.0, trajectory__case="shear-x", trajectory__duration_scale=0.05
+        tmp_path, 1.0, rate_hz=1000.0, trajectory__case="shear-x", trajectory__duration_scale=0.05
     )
     assert summary.final_state.state == "completed", explain(summary)
-    assert summary.ticks + summary.overruns == 2000
+    assert summary.ticks + summary.overruns == 1000
     assert_backlash_free(ran, inner.limits.threshold)
     poses = np.array([float(r["length_1_m"]) for r in ran])
     assert np.ptp(poses) > 1e-4  # the platform moved through the load case

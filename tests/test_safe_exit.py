@@ -71,7 +71,8 @@ class ServedRig:
     """The simulated rig served on its own, as ``stewart-apc simulate rig`` serves it: the
     devices outlive the runtime. In a thread of this process (the simulator plugin's own
     ``serve``, which that command calls) unless ``process``: a scenario about the rig's
-    process (one that kills it) serves it as the command, in an interpreter of its own."""
+    process (one that kills it), or one whose own work here would starve the devices of
+    the interpreter lock, serves it as the command, in an interpreter of its own."""
 
     def __init__(self, directory: Path, config: Path, process: bool = False):
         self.connect = directory / "connect.toml"
@@ -396,8 +397,9 @@ def test_a_killed_peer_is_reported_unconfirmed_with_its_own_exit_code(served, wo
     rig.kill()
     code, summary, err = runtime.finish()
     rows = parse_log(runtime.log)
-    report("peer killed", exit=code, outcome=summary["outcome"], rows=len(rows))
-    assert code == 3 and summary["outcome"] == "unconfirmed", explain(summary, err)
+    report("peer killed", exit=code, outcome=summary and summary["outcome"], rows=len(rows))
+    why = f"exit {code}\n{explain(summary, err)}"
+    assert code == 3 and summary and summary["outcome"] == "unconfirmed", why
     assert "NOT CONFIRMED" in err
     assert summary["final_state"]["disable_confirmed"] is False
     assert len(rows) >= 50
@@ -541,7 +543,9 @@ def test_an_rs232_drive_nothing_stops_if_the_runtime_dies_runs_only_when_the_rig
 
 @pytest.mark.realtime
 def test_forged_datagrams_move_nothing_and_are_counted(served, workdir):
-    rig = served()
+    # The rig in a process of its own: in this one, the forger's burst holds the interpreter
+    # lock and the controller's socket overflows before the controller reads a datagram.
+    rig = served(process=True)
     runtime = Runtime(rig.connect, workdir / "log.csv", 2.5)
     runtime.wait_rows(50)
     forger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

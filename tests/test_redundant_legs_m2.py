@@ -39,8 +39,9 @@ def test_two_redundant_legs_keep_every_leg_backlash_free_in_every_case(strategy,
 @pytest.mark.slow
 def test_cli_runs_three_redundant_legs_with_a_column_per_preload(tmp_path, capsys):
     out = tmp_path / "run.csv"
+    # At 10 Hz (301 ticks): every tick of every case at 100 Hz is the two-leg test's above.
     argv = ["simulate", "optimisation", "--platform", THREE_LEGS, "--strategy", "qp"]
-    assert main([*argv, "--json", "--out", str(out)]) == 0
+    assert main([*argv, "--rate", "10", "--json", "--out", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["violations"] == 0 and summary["infeasible_ticks"] == 0
     cols = read_columns(out)

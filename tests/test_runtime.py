@@ -253,7 +253,11 @@ def test_an_enabled_output_that_never_rises_is_a_startup_fault_with_the_drives_d
 
 @pytest.mark.timeout(60)
 def test_malformed_load_cell_frames_are_a_startup_fault(tmp_path):
-    rig = rig_with(drivers__load_cell__layout={"format": "ascii"})
+    # No frame ever parses: the start waits out the whole window the stall timeout gives a
+    # first good frame (ten of them), so a short one here, not the other runs' patient one.
+    rig = rig_with(
+        drivers__load_cell__layout={"format": "ascii"}, drivers__load_cell__stall_timeout=0.1
+    )
     spec = simulation_spec(rig_with())  # the peer keeps streaming binary frames
     simulated = SimulatedRig(spec)
     try:

@@ -69,9 +69,11 @@ test: $(STAMP) browser loopback-multicast
 	@$(MAKE) --no-print-directory -j 2 typecheck $(WARM)
 	HYPOTHESIS_PROFILE=ci $(BIN)/pytest -q -n $(WORKERS) --dist loadgroup
 
-# The edit loop: no real-time, soak, notebook, browser or slow tests.
+# The edit loop: no real-time, soak, notebook, browser or slow tests. Work stealing: a
+# worker that runs out of tests takes half of another's queue, so the two end together
+# (with xdist's default up-front split one ended about 8 s before the other).
 test-fast: $(WARM)
-	$(BIN)/pytest -q -n 2 -m "$(FAST)"
+	$(BIN)/pytest -q -n 2 --dist worksteal -m "$(FAST)"
 
 typecheck: $(STAMP)
 	$(BIN)/mypy

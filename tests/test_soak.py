@@ -12,6 +12,7 @@ import pytest
 from stewart_apc_drivers.simulated_rig.process import SimulatedRig, simulation_spec
 from stewart_apc_drivers.simulated_rig.soak import busy_neighbours, machine_floor, soak, steal_ms
 
+from stewart_apc.runtime.realtime import SWITCH_INTERVAL
 from stewart_apc.runtime.rig import rig_from_dict
 from tests.helpers import SIM_RIG, patient
 
@@ -60,17 +61,21 @@ def test_the_machine_floor_sleeps_every_tick_and_orders_its_lateness():
 
 @pytest.mark.realtime
 @pytest.mark.timeout(60)
-def test_the_simulated_rig_keeps_its_start_up_heap_out_of_the_collector():
+def test_the_simulated_rig_process_keeps_its_devices_from_holding_each_other_up():
     """A full collection of the rig process's start-up heap held the interpreter lock for
-    longer than the load cell's stall timeout, silencing every simulated device; read
-    back from the running process, that heap is frozen and what is left is small."""
+    longer than the load cell's stall timeout, silencing every simulated device; and at
+    Python's default 5 ms switch interval one busy device thread could keep the lock from
+    the others for as long. Read back from the running process: that heap is frozen, what
+    is left is small, and the lock changes hands at the runtime's interval."""
     simulated = SimulatedRig(simulation_spec(rig_from_dict(SIM_RIG, "rigs/sim.toml")))
     try:
-        heap = simulated.state()["heap"]
+        state = simulated.state()
     finally:
         simulated.close()
+    heap = state["heap"]
     assert heap["frozen"] > 50_000, heap
     assert heap["collected"] < 0.1 * heap["frozen"], heap
+    assert state["process"]["switch_interval_s"] == SWITCH_INTERVAL, state["process"]
 
 
 @pytest.mark.realtime

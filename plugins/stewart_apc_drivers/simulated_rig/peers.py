@@ -13,7 +13,8 @@ disables itself (:mod:`.enabled_output`, whose switches delay it or cut it).
 The devices stand for hardware with processors of its own, so their threads run at the
 highest ordinary priority and not real-time: on this machine they would otherwise take
 part of the real-time budget the kernel leaves the runtime's loop (see
-:mod:`stewart_apc.runtime.realtime`).
+:mod:`stewart_apc.runtime.realtime`); the rig's own process hands the interpreter lock
+between them at the runtime's switch interval (:mod:`.__main__`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from __future__ import annotations
 import gc
 import json
 import os
+import sys
 import threading
 from dataclasses import asdict
 from typing import Any
@@ -157,7 +159,8 @@ class Peers:
     def state(self) -> dict[str, Any]:
         """What the devices themselves report: the EPOS2's statusword and velocity
         demand, the controller's state and counters; and the ``process``: its id, the
-        CPU time it has used, how its threads are scheduled, and the ``heap``: the
+        CPU time it has used, how its threads are scheduled, its interpreter's switch
+        interval (s), and the ``heap``: the
         objects frozen out of the collector and those it still visits."""
         times = os.times()
         return {
@@ -165,6 +168,7 @@ class Peers:
                 "pid": os.getpid(),
                 "cpu_s": times.user + times.system,
                 "scheduling": self.scheduling.detail,
+                "switch_interval_s": sys.getswitchinterval(),
             },
             "heap": {"frozen": gc.get_freeze_count(), "collected": len(gc.get_objects())},
             "redundant_leg": {

@@ -35,7 +35,12 @@ from stewart_apc.preload.problem import PreloadPreview
 from stewart_apc.preload.registry import load_strategy
 from stewart_apc.preload.safe_zone import redundant_ranges
 from stewart_apc.runtime.log_writer import ThreadedLog
-from stewart_apc.runtime.realtime import RealtimeReport, request_realtime, restore
+from stewart_apc.runtime.realtime import (
+    SWITCH_INTERVAL,
+    RealtimeReport,
+    request_realtime,
+    restore,
+)
 from stewart_apc.runtime.rig import Rig
 from stewart_apc.runtime.rig_drivers import leg_settings
 from stewart_apc.runtime.safe_state import SafeStateSettings
@@ -52,7 +57,6 @@ if TYPE_CHECKING:
     from stewart_apc.control.redundant_leg import RedundantLegParams
     from stewart_apc.model.description import Platform
 
-SWITCH_INTERVAL = 0.0005  # s; the default 5 ms lets a busy thread delay a tick by as much
 MAX_DURATION = 7 * 24 * 3600.0  # s; longer is a typo (the log would fill any disk first)
 
 

@@ -27,6 +27,10 @@ from pathlib import Path
 from typing import Any
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
+#: s between the interpreter's forced hand-overs of its lock, for the loop's process and
+#: the simulated rig's: at Python's default 5 ms a busy thread could delay a tick, or a
+#: simulated device's answer, by as much.
+SWITCH_INTERVAL = 0.0005
 
 
 @dataclass(frozen=True, slots=True)

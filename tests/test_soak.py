@@ -12,7 +12,7 @@ import pytest
 from stewart_apc_drivers.simulated_rig.process import SimulatedRig, simulation_spec
 from stewart_apc_drivers.simulated_rig.soak import busy_neighbours, machine_floor, soak, steal_ms
 
-from stewart_apc.runtime.realtime import SWITCH_INTERVAL
+from stewart_apc.runtime import SWITCH_INTERVAL
 from stewart_apc.runtime.rig import rig_from_dict
 from tests.helpers import SIM_RIG, patient
 

@@ -12,7 +12,7 @@ lane found its lag at 12.4-13.9 ms (mean 12.8 ms; the command latency's standard
 import json
 import sys
 
-from stewart_apc.runtime.realtime import SWITCH_INTERVAL
+from stewart_apc.runtime import SWITCH_INTERVAL
 from stewart_apc_drivers.simulated_rig.commands import serve
 
 sys.setswitchinterval(SWITCH_INTERVAL)

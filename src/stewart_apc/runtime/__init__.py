@@ -38,6 +38,7 @@ if TYPE_CHECKING:
     from stewart_apc.runtime.loop import run
     from stewart_apc.runtime.preflight import Check
     from stewart_apc.runtime.realtime import (
+        SWITCH_INTERVAL,
         RealtimeReport,
         realtime_budget,
         request_device_priority,
@@ -70,6 +71,7 @@ __all__ = [
     "COLUMNS",
     "EXIT_CODES",
     "EXIT_MEANINGS",
+    "SWITCH_INTERVAL",
     "BacklashFault",
     "BacklashGuard",
     "Check",

@@ -37,8 +37,10 @@ def test_a_run_without_a_terminal_prints_whole_rows_and_its_summary_once(tmp_pat
     headers = [line for line in lines if all(h in line for h in HEADINGS)]
     assert len(headers) == 1
     rows = lines[lines.index(headers[0]) + 1 : lines.index(headers[0]) + 4]
-    # one row a second of the run: t = 0, 1, 2; each of the ten columns there
-    assert [float(row.split()[0]) for row in rows] == pytest.approx([0.0, 1.0, 2.0], abs=0.02)
+    # the first tick's row (that tick may start late), then one at each whole second; each
+    # of the ten columns there
+    times = [float(row.split()[0]) for row in rows]
+    assert 0.0 <= times[0] < 0.5 and times[1:] == pytest.approx([1.0, 2.0], abs=0.02), times
     assert all(len(row.split()) == 10 and len(row) > 80 for row in rows)
     # the summary, once, each line whole (none wrapped at 80 columns)
     assert sum(line.startswith("outcome: ") for line in lines) == 1

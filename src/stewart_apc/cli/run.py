@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import sys
 import time
 from pathlib import Path
@@ -240,7 +241,10 @@ def _run_with_rows(
         if view.t >= shown["next"]:
             if shown["next"] == 0.0:
                 line(list(HEADINGS))
-            shown["next"] = view.t + ROW_INTERVAL
+            # The next row at the next whole interval of the run, so that a late tick
+            # (the first one after the drives enable often is) does not move the rows
+            # after it: the first tick's row, then one at each second.
+            shown["next"] = (math.floor(view.t / ROW_INTERVAL) + 1) * ROW_INTERVAL
             line(_cells(view))
 
     return run(rig, duration, log, on_tick=update, stop=stop, on_start=_say, feed=feed)
